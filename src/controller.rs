@@ -10,8 +10,16 @@
 //! ```
 //! PD is the law with `ku = km = kpm = 0`; Passive has every gain 0. The modal demands `u` reach
 //! the corners through the pseudo-inverse allocation of eq. 29.
+//!
+//! A user's own linear output feedback ([`lti::Lti`]) runs beside this law in the same kernel,
+//! with its own states.
+
+pub mod lti;
+
+use std::sync::Arc;
 
 use crate::error::{Error, Result};
+pub use lti::{Lti, LtiOutputs, Measurement};
 
 /// Body modes in controller order.
 pub const MODES: [&str; 3] = ["heave", "pitch", "roll"];
@@ -162,9 +170,10 @@ impl StateFeedback {
 
 /// The controllers damperx runs.
 // Controllers are built once per run or lane group, never in a hot loop, so carrying the
-// 4 x 14 state-feedback gains inline (and staying `Copy`) costs nothing that matters.
+// 4 x 14 state-feedback gains inline costs nothing that matters; a user's LTI law is shared
+// (`Arc`) so the per-run controller lists of a sweep stay cheap to clone.
 #[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub enum Controller {
     /// No actuator force.
     #[default]
@@ -177,6 +186,8 @@ pub enum Controller {
         c_sky: f64,
     },
     StateFeedback(StateFeedback),
+    /// A user's linear output feedback with its own states.
+    Lti(Arc<Lti>),
 }
 
 impl Controller {
@@ -193,7 +204,9 @@ impl Controller {
                 l
             }
             Controller::Lmfc(lmfc) => lmfc.law,
-            Controller::Skyhook { .. } | Controller::StateFeedback(_) => [ModeLaw::default(); 3],
+            Controller::Skyhook { .. } | Controller::StateFeedback(_) | Controller::Lti(_) => {
+                [ModeLaw::default(); 3]
+            }
         }
     }
 
@@ -231,6 +244,19 @@ impl Controller {
         matches!(self, Controller::Lmfc(_))
     }
 
+    /// The user's linear law, if this is one.
+    pub fn lti(&self) -> Option<&Lti> {
+        match self {
+            Controller::Lti(l) => Some(l),
+            _ => None,
+        }
+    }
+
+    /// Number of controller states the kernel integrates for this law (the LTI order).
+    pub fn order(&self) -> usize {
+        self.lti().map_or(0, |l| l.order)
+    }
+
     pub fn name(&self) -> &'static str {
         match self {
             Controller::Passive => "passive",
@@ -238,6 +264,7 @@ impl Controller {
             Controller::Lmfc(_) => "lmfc",
             Controller::Skyhook { .. } => "skyhook",
             Controller::StateFeedback(_) => "state_feedback",
+            Controller::Lti(_) => "lti",
         }
     }
 }

@@ -1,9 +1,11 @@
 //! The closed loop: the full-car plant of MODEL.md driven by the unified controller law, as
 //! one derivative function generic over lanes of roads.
 //!
-//! State (21): the 14 plant states of MODEL.md, the LMFC reference-model states
-//! `xm = (xm_heave, xm_pitch, xm_roll)` (constant zero for controllers without one), and the
-//! four lagged actuator forces (constant zero without an actuator lag).
+//! State (21 + 24): the 14 plant states of MODEL.md, the LMFC reference-model states
+//! `xm = (xm_heave, xm_pitch, xm_roll)` (constant zero for controllers without one), the
+//! four lagged actuator forces (constant zero without an actuator lag), and room for the
+//! states `xc` of a user's linear controller ([`crate::controller::Lti`]), of which only the
+//! first [`Coeffs::order`] are integrated ([`Coeffs::n_active`]).
 //!
 //! Two non-linearities of MODEL.md ("Where the linear model stops being true") are optional
 //! and cost nothing when no lane uses them: a unilateral tyre (the dynamic tyre force is
@@ -14,7 +16,8 @@
 //! stays convergent across contact changes, at second order at the step holding the change.
 
 use crate::actuator::Actuator;
-use crate::controller::{Controller, ModeLaw};
+use crate::controller::lti::{Lti, Measurement, MAX_ORDER};
+use crate::controller::{Controller, LtiOutputs, ModeLaw};
 use crate::lanes::Real;
 use crate::metrics::G;
 use crate::vehicle::{TyreModel, Vehicle, N_PLANT};
@@ -25,8 +28,12 @@ pub const N_REF: usize = 3;
 pub const N_ACT: usize = 4;
 /// Index of the first actuator state.
 pub const ACT: usize = N_PLANT + N_REF;
-/// Length of the integrated state.
-pub const N_STATE: usize = N_PLANT + N_REF + N_ACT;
+/// Index of the first controller state of a user's linear law.
+pub const CTRL: usize = ACT + N_ACT;
+/// Controller states carried after the actuators (the highest order the kernel takes).
+pub const N_CTRL: usize = MAX_ORDER;
+/// Length of the state array; a run integrates its first [`Coeffs::n_active`] entries.
+pub const N_STATE: usize = CTRL + N_CTRL;
 /// States that must stay bounded (plant and reference model; forces may be large).
 pub const N_BOUNDED: usize = N_PLANT + N_REF;
 
@@ -58,9 +65,136 @@ impl<T: Real> Inputs<T> {
     }
 }
 
+/// The user's linear laws of a lane group, padded to one shape: the union of the lanes'
+/// measurements (those without an acceleration first), the largest order, and zeros where a
+/// lane's law has no entry (a lane without an LTI law has all-zero matrices, so its `xc`
+/// stays exactly 0 and it gets no force from here). Matrices row-major, one value per lane.
+#[derive(Debug, Clone)]
+struct LtiLanes<T> {
+    order: usize,
+    meas: Vec<Measurement>,
+    /// Measurements before this index are free of the forces; the rest are accelerations.
+    n_direct: usize,
+    a: Vec<T>,
+    b: Vec<T>,
+    /// Corner-force outputs (4 x order, 4 x n_direct), for lanes with `outputs = forces`.
+    c_force: Vec<T>,
+    d_force: Vec<T>,
+    /// Modal outputs (3 x order, 3 x n_direct), for lanes with `outputs = modes`.
+    c_mode: Vec<T>,
+    d_mode: Vec<T>,
+    has_force: bool,
+    has_mode: bool,
+}
+
+/// Upper bound on the measurements a law can name (each at most once).
+const MAX_MEAS: usize = 39;
+
+impl<T: Real> LtiLanes<T> {
+    fn new(laws: &[Option<&Lti>]) -> Self {
+        let mut meas: Vec<Measurement> = Vec::new();
+        for l in laws.iter().flatten() {
+            for m in &l.measurements {
+                if !meas.contains(m) {
+                    meas.push(*m);
+                }
+            }
+        }
+        // Stable: the direct measurements keep their order, accelerations go last.
+        meas.sort_by_key(|m| m.is_acceleration());
+        let n_direct = meas.iter().filter(|m| !m.is_acceleration()).count();
+        let order = laws.iter().flatten().map(|l| l.order).max().unwrap_or(0);
+        let ny = meas.len();
+        // Column of lane l's own measurement k in the union, per lane.
+        let col = |l: &Lti, m: &Measurement| l.measurements.iter().position(|x| x == m);
+        let entry = |f: &dyn Fn(&Lti) -> f64| {
+            T::from_fn(|lane| laws.get(lane).copied().flatten().map_or(0.0, f))
+        };
+        let mut a = Vec::with_capacity(order * order);
+        for i in 0..order {
+            for j in 0..order {
+                a.push(entry(&|l| {
+                    if i < l.order && j < l.order {
+                        l.a[i * l.order + j]
+                    } else {
+                        0.0
+                    }
+                }));
+            }
+        }
+        let mut b = Vec::with_capacity(order * ny);
+        for i in 0..order {
+            for m in &meas {
+                b.push(entry(&|l| match col(l, m) {
+                    Some(k) if i < l.order => l.b[i * l.n_measurements() + k],
+                    _ => 0.0,
+                }));
+            }
+        }
+        let out = |kind: LtiOutputs, rows: usize| {
+            let mut c = Vec::with_capacity(rows * order);
+            for r in 0..rows {
+                for j in 0..order {
+                    c.push(entry(&|l| {
+                        if l.outputs == kind && j < l.order {
+                            l.c[r * l.order + j]
+                        } else {
+                            0.0
+                        }
+                    }));
+                }
+            }
+            let mut d = Vec::with_capacity(rows * n_direct);
+            for r in 0..rows {
+                for m in &meas[..n_direct] {
+                    d.push(entry(&|l| match col(l, m) {
+                        Some(k) if l.outputs == kind => l.d[r * l.n_measurements() + k],
+                        _ => 0.0,
+                    }));
+                }
+            }
+            (c, d)
+        };
+        let (c_force, d_force) = out(LtiOutputs::Forces, 4);
+        let (c_mode, d_mode) = out(LtiOutputs::Modes, 3);
+        LtiLanes {
+            order,
+            meas,
+            n_direct,
+            a,
+            b,
+            c_force,
+            d_force,
+            c_mode,
+            d_mode,
+            has_force: laws
+                .iter()
+                .flatten()
+                .any(|l| l.outputs == LtiOutputs::Forces),
+            has_mode: laws
+                .iter()
+                .flatten()
+                .any(|l| l.outputs == LtiOutputs::Modes),
+        }
+    }
+
+    /// `sum_k c[r][k] xc[k] + sum_m d[r][m] y[m]` for one output row.
+    #[inline(always)]
+    fn output_row(&self, c: &[T], d: &[T], r: usize, xc: &[T], y: &[T]) -> T {
+        let mut acc = T::splat(0.0);
+        for (ck, xk) in c[r * self.order..(r + 1) * self.order].iter().zip(xc) {
+            acc = acc + *ck * *xk;
+        }
+        for (dm, ym) in d[r * self.n_direct..(r + 1) * self.n_direct].iter().zip(y) {
+            acc = acc + *dm * *ym;
+        }
+        acc
+    }
+}
+
 /// Every coefficient of the closed loop, one value per lane, so lanes may differ in vehicle
 /// and controller (a sweep) while sharing one instruction stream.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Coeffs<T> {
     inv_ms: T,
     inv_iyy: T,
@@ -106,6 +240,8 @@ pub struct Coeffs<T> {
     /// not evaluated at all.
     has_unilateral: bool,
     has_travel_limit: bool,
+    /// Some lane runs a user's linear law (`None`: the LTI terms are not evaluated at all).
+    lti: Option<Box<LtiLanes<T>>>,
 }
 
 impl<T: Real> Coeffs<T> {
@@ -171,6 +307,54 @@ impl<T: Real> Coeffs<T> {
             has_noise: true,
             has_unilateral: (0..T::LANES).any(|l| pairs(l).0.tyre == TyreModel::Unilateral),
             has_travel_limit: (0..T::LANES).any(|l| pairs(l).0.travel_limit.is_some()),
+            lti: {
+                let laws: Vec<Option<&Lti>> = (0..T::LANES).map(|l| pairs(l).1.lti()).collect();
+                laws.iter()
+                    .any(|l| l.is_some())
+                    .then(|| Box::new(LtiLanes::new(&laws)))
+            },
+        }
+    }
+
+    /// Controller states integrated (the largest LTI order among the lanes, 0 without one).
+    pub fn order(&self) -> usize {
+        self.lti.as_ref().map_or(0, |l| l.order)
+    }
+
+    /// Length of the state prefix the integrator advances: everything up to the controller
+    /// states, and as many of those as [`Coeffs::order`].
+    pub fn n_active(&self) -> usize {
+        CTRL + self.order()
+    }
+
+    /// The value of measurement `m` (the body states `y`, `dy` as the controller sees them,
+    /// noise included; accelerations are filled in after the forces, here 0).
+    #[inline(always)]
+    fn measure(
+        &self,
+        m: Measurement,
+        x: &[T; N_STATE],
+        w: &Inputs<T>,
+        y: &[T; 3],
+        dy: &[T; 3],
+    ) -> T {
+        match m {
+            Measurement::Body(j) => y[j],
+            Measurement::BodyRate(j) => dy[j],
+            Measurement::BodyAccel(_) => T::splat(0.0),
+            Measurement::Travel(i) => {
+                x[0] + self.lever[i] * x[2] + self.side[i] * x[4] - x[6 + 2 * i]
+            }
+            Measurement::TravelRate(i) => {
+                x[1] + self.lever[i] * x[3] + self.side[i] * x[5] - x[7 + 2 * i]
+            }
+            Measurement::Wheel(i) => x[6 + 2 * i],
+            Measurement::WheelRate(i) => x[7 + 2 * i],
+            Measurement::TyreDeflection(i) => w.zr[i] - x[6 + 2 * i],
+            Measurement::Demand(j) => w.r[j],
+            Measurement::DemandRate(j) => w.dr[j],
+            Measurement::RoadFront(s) => w.zr[s],
+            Measurement::RoadFrontRate(s) => w.dzr[s],
         }
     }
 
@@ -296,6 +480,38 @@ impl<T: Real> Coeffs<T> {
             };
             u[j] = self.gain[j] * (self.kp[j] * (yref - y[j]) + self.kd[j] * (dyref - dy[j]));
         }
+        // The user's linear law: its measurements, then u = C xc + D y (forces or modal
+        // demands); dxc = A xc + B y waits for the accelerations below.
+        let mut lti_force = [zero; 4];
+        if let Some(l) = &self.lti {
+            let mut ym = [zero; MAX_MEAS];
+            for (k, m) in l.meas[..l.n_direct].iter().enumerate() {
+                ym[k] = self.measure(*m, x, w, &y, &dy);
+            }
+            let xc = &x[CTRL..CTRL + l.order];
+            let yd = &ym[..l.n_direct];
+            if l.has_mode {
+                for j in 0..3 {
+                    u[j] = u[j] + l.output_row(&l.c_mode, &l.d_mode, j, xc, yd);
+                }
+            }
+            if l.has_force {
+                for i in 0..4 {
+                    lti_force[i] = l.output_row(&l.c_force, &l.d_force, i, xc, yd);
+                }
+            }
+            let ny = l.meas.len();
+            for i in 0..l.order {
+                let mut acc = zero;
+                for (aij, xj) in l.a[i * l.order..(i + 1) * l.order].iter().zip(xc) {
+                    acc = acc + *aij * *xj;
+                }
+                for (bij, yj) in l.b[i * ny..i * ny + l.n_direct].iter().zip(yd) {
+                    acc = acc + *bij * *yj;
+                }
+                dx[CTRL + i] = acc;
+            }
+        }
         let (mut sum_f, mut sum_lf, mut sum_sf) = (zero, zero, zero);
         for i in 0..4 {
             let mut cmd =
@@ -308,6 +524,9 @@ impl<T: Real> Coeffs<T> {
                     acc = acc + k[j] * x[j];
                 }
                 cmd = cmd - acc;
+            }
+            if self.lti.as_ref().is_some_and(|l| l.has_force) {
+                cmd = cmd + lti_force[i];
             }
             let out = if self.has_lag {
                 let fa = x[ACT + i];
@@ -361,5 +580,19 @@ impl<T: Real> Coeffs<T> {
         dx[4] = x[5];
         dx[5] = sum_sf * self.inv_ixx;
         dx[N_PLANT..ACT].copy_from_slice(&dxm);
+        // Accelerations are known only now; they drive the controller states alone (D has
+        // zero columns for them).
+        if let Some(l) = self.lti.as_ref().filter(|l| l.n_direct < l.meas.len()) {
+            let ny = l.meas.len();
+            for i in 0..l.order {
+                let mut acc = dx[CTRL + i];
+                for k in l.n_direct..ny {
+                    if let Measurement::BodyAccel(j) = l.meas[k] {
+                        acc = acc + l.b[i * ny + k] * dx[1 + 2 * j];
+                    }
+                }
+                dx[CTRL + i] = acc;
+            }
+        }
     }
 }

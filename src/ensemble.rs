@@ -176,7 +176,7 @@ impl Scratch {
         let hit = matches!(&self.response, Some(((v, c), _)) if v == vehicle && c == controller);
         if !hit {
             let r = StationaryResponse::new(vehicle, controller, &hardware.actuator);
-            self.response = Some(((*vehicle, *controller), r));
+            self.response = Some(((*vehicle, controller.clone()), r));
         }
         &self.response.as_ref().expect("just set").1
     }

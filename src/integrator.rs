@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::actuator::NoiseProcess;
 use crate::controller::Reference;
-use crate::dynamics::{Coeffs, Inputs, N_BOUNDED, N_STATE};
+use crate::dynamics::{Coeffs, Inputs, CTRL, N_BOUNDED, N_STATE};
 use crate::lanes::Real;
 use crate::road::{corner_input, Road};
 use crate::vehicle::STATE_NAMES;
@@ -56,6 +56,42 @@ pub fn rk4_step_in_place<T: Real, const S: usize>(
     }
     f(&xs, true, &mut k);
     for i in 0..S {
+        x[i] = x[i] + h6 * (k1[i] + two * acc[i] + k[i]);
+    }
+}
+
+/// [`rk4_step_in_place`] on the first `len` entries only, with caller-owned stage buffers
+/// (the entries past `len` are neither read nor written): the lane kernel's state has room
+/// for controller states that most runs do not use, and those cost nothing then.
+#[inline(always)]
+pub fn rk4_prefix_in_place<T: Real, const S: usize>(
+    x: &mut [T; S],
+    k1: &[T; S],
+    h: f64,
+    len: usize,
+    buf: &mut [[T; S]; 3],
+    mut f: impl FnMut(&[T; S], bool, &mut [T; S]),
+) {
+    let hh = T::splat(0.5 * h);
+    let hf = T::splat(h);
+    let h6 = T::splat(h / 6.0);
+    let two = T::splat(2.0);
+    let [xs, k, acc] = buf;
+    for i in 0..len {
+        xs[i] = x[i] + hh * k1[i];
+    }
+    f(xs, false, k);
+    for i in 0..len {
+        acc[i] = k[i];
+        xs[i] = x[i] + hh * k[i];
+    }
+    f(xs, false, k);
+    for i in 0..len {
+        acc[i] = acc[i] + k[i];
+        xs[i] = x[i] + hf * k[i];
+    }
+    f(xs, true, k);
+    for i in 0..len {
         x[i] = x[i] + h6 * (k1[i] + two * acc[i] + k[i]);
     }
 }
@@ -217,6 +253,8 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         let zero = T::splat(0.0);
         let (mut dx, mut f) = ([zero; N_STATE], [zero; 4]);
         self.coeffs.eval_into(&x, &w, &mut dx, &mut f);
+        let n_active = self.coeffs.n_active();
+        let mut stages = [[zero; N_STATE]; 3];
         let mut diverged: Vec<Option<Divergence>> = vec![None; T::LANES];
         let mut alive = T::LANES;
         obs.observe(&Sample {
@@ -245,10 +283,16 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 w_end.noise = next;
             }
             let mut f_stage = [zero; 4];
-            rk4_step_in_place(&mut x, &dx, dt, |xs, end, k| {
+            let mut stage = |xs: &[T; N_STATE], end: bool, k: &mut [T; N_STATE]| {
                 let wi = if end { &w_end } else { &w_mid };
                 self.coeffs.eval_into(xs, wi, k, &mut f_stage)
-            });
+            };
+            // Without controller states the prefix length is a constant the loops unroll on.
+            if n_active == CTRL {
+                rk4_prefix_in_place(&mut x, &dx, dt, CTRL, &mut stages, &mut stage);
+            } else {
+                rk4_prefix_in_place(&mut x, &dx, dt, n_active, &mut stages, &mut stage);
+            }
             if self.reference.is_some() || self.noise.is_some() {
                 self.fill_inputs(t, false, &mut w);
                 if self.noise.is_some() {

@@ -10,7 +10,7 @@ use nalgebra::{Complex, DMatrix};
 
 use crate::actuator::Actuator;
 use crate::controller::Controller;
-use crate::dynamics::{Coeffs, Inputs, ACT, N_ACT, N_STATE};
+use crate::dynamics::{Coeffs, Inputs, ACT, CTRL, N_ACT, N_STATE};
 use crate::error::{Error, Result};
 use crate::vehicle::{Vehicle, N_PLANT};
 
@@ -20,7 +20,8 @@ pub const N_INPUT: usize = 14;
 
 /// `dx = A x + B w`, with `w = [zr(fl fr rl rr), dzr(fl fr rl rr), r(heave pitch roll),
 /// dr(heave pitch roll)]`. The state is the 14 plant states, then the LMFC reference-model
-/// states (3, LMFC only), then the lagged actuator forces (4, with an actuator lag only).
+/// states (3, LMFC only), then the lagged actuator forces (4, with an actuator lag only),
+/// then the states of a user's linear controller (its order, LTI only).
 /// Saturation and rate limits are not linear: the matrices describe the unsaturated loop, in
 /// contact and within the travel limits (the vehicle's tyre model and travel limit are
 /// ignored).
@@ -56,6 +57,7 @@ pub fn active_states(controller: &Controller, actuator: &Actuator) -> Vec<usize>
     if actuator.has_lag() {
         idx.extend(ACT..ACT + N_ACT);
     }
+    idx.extend(CTRL..CTRL + controller.order());
     idx
 }
 
@@ -286,7 +288,7 @@ fn stable_or_error(
 /// `damperx.linear.modes` (label, then detail in parentheses): "heave", "pitch", "roll",
 /// "wheel hop (fl)" (one corner dominates), "wheel hop (warp)" (the fl - fr - rl + rr pattern,
 /// which the actuators cannot reach), "wheel hop (front axle, in phase)" and the like,
-/// "reference model (heave)" (LMFC), or "actuator lag".
+/// "reference model (heave)" (LMFC), "actuator lag", or "controller" (a user's LTI states).
 ///
 /// Participation factors `p_i = |l_i r_i| / sum_k |l_k r_k|` (r, l the right and left
 /// eigenvectors) measure each state's share of the mode independently of the states' units;
@@ -327,6 +329,7 @@ pub fn mode_name(
         groups.push((share[N_PLANT + m], format!("reference model ({})", BODY[m])));
     }
     groups.push((sum(ACT..ACT + N_ACT), "actuator lag".into()));
+    groups.push((sum(CTRL..N_STATE), "controller".into()));
     let (_, top) = groups
         .into_iter()
         .max_by(|x, y| x.0.total_cmp(&y.0))

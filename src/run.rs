@@ -2,7 +2,7 @@
 
 use crate::actuator::{Actuator, Hardware};
 use crate::controller::{Controller, Reference};
-use crate::dynamics::{Coeffs, ACT, N_STATE};
+use crate::dynamics::{Coeffs, ACT, CTRL, N_STATE};
 use crate::error::{check_positive, Error, Result};
 use crate::integrator::{LaneRun, NoiseSpec, Observer, Sample};
 use crate::lanes::Real;
@@ -132,6 +132,10 @@ pub struct Traces {
     /// (n+1, 4) dynamic tyre load, N (positive compression): the force the tyre exerts, so
     /// never below -W_i on a unilateral tyre (the wheel in the air).
     pub tyre_load: Vec<f64>,
+    /// Order of a user's linear controller (0 for the built-in ones).
+    pub controller_order: usize,
+    /// (n+1, controller_order) the LTI controller's states, in its own units.
+    pub controller_states: Vec<f64>,
 }
 
 impl Traces {
@@ -193,6 +197,9 @@ impl<T: Real> Observer<T> for Traces {
         self.suspension_travel
             .extend(p.suspension_travel(x).iter().map(l0));
         self.tyre_load.extend(p.tyre_load(x, w).iter().map(l0));
+        self.controller_order = p.order();
+        self.controller_states
+            .extend(x[CTRL..CTRL + p.order()].iter().map(l0));
     }
 }
 
