@@ -35,7 +35,7 @@ use rustfft::num_complex::Complex;
 
 use crate::actuator::Actuator;
 use crate::controller::Controller;
-use crate::dynamics::{ACT, N_STATE};
+use crate::dynamics::{ACT, CTRL, N_STATE};
 use crate::error::{Error, Result};
 use crate::iso8608::{sinc, RoadLines};
 use crate::linear::{active_states, eigenvalues_of, eigenvector, state_space_with, N_INPUT};
@@ -161,6 +161,25 @@ pub fn slowest_mode(eigenvalues: &[(f64, f64)]) -> Option<SlowestMode> {
         .map(|&(re, im)| SlowestMode { re, im: im.abs() })
 }
 
+/// Which states of `ss` the road inputs reach: those with a road column in B, and every state
+/// coupled (a non-zero entry of A) to a reached one.
+fn reachable_from_road(ss: &crate::linear::StateSpace) -> Vec<bool> {
+    let n = ss.n;
+    let mut reached: Vec<bool> = (0..n)
+        .map(|i| (0..N_ROAD).any(|j| ss.b[i * N_INPUT + j] != 0.0))
+        .collect();
+    let mut stack: Vec<usize> = (0..n).filter(|&i| reached[i]).collect();
+    while let Some(j) = stack.pop() {
+        for i in 0..n {
+            if !reached[i] && ss.a[i * n + j] != 0.0 {
+                reached[i] = true;
+                stack.push(i);
+            }
+        }
+    }
+    reached
+}
+
 fn lu_solve(m: DMatrix<C>, rhs: &DMatrix<C>) -> Option<DMatrix<C>> {
     m.lu().solve(rhs)
 }
@@ -196,8 +215,12 @@ impl StationaryResponse {
         // have: it stays at rest, so its states (and their repeated eigenvalue am) are left
         // out and the plant is modelled with xm = 0.
         let all = active_states(controller, actuator);
+        // Likewise a user's controller state that the road cannot reach (through any chain of
+        // couplings) stays exactly at rest, e.g. a reference model driven by the demand only.
+        let reach = reachable_from_road(&ss);
         let keep: Vec<usize> = (0..ss.n)
             .filter(|&k| !(N_PLANT..ACT).contains(&all[k]))
+            .filter(|&k| all[k] < CTRL || reach[k])
             .collect();
         let n = keep.len();
         let a_re = DMatrix::from_fn(n, n, |i, j| ss.a[keep[i] * ss.n + keep[j]]);
