@@ -7,12 +7,12 @@ use std::hint::black_box;
 
 use damperx::dynamics::{Coeffs, N_STATE};
 use damperx::integrator::{LaneRun, Observer, Sample};
-use damperx::iso8608::{
+use damperx::lanes::{f64x2, f64x4, f64x8, Real};
+use damperx::metrics::{LaneMetrics, MetricSettings, DEFAULT_SEAT, G};
+use damperx::road::iso8608::{
     Coherence, Iso8608, Iso8608Generator, RandomRoad, RoadClass, RoadLines, TwoTrackProfile,
     DEFAULT_ROAD_LENGTH,
 };
-use damperx::lanes::{f64x2, f64x4, f64x8, Real};
-use damperx::metrics::{LaneMetrics, MetricSettings, DEFAULT_SEAT, G};
 use damperx::{Controller, Lmfc, Vehicle};
 
 const STEPS: usize = 2000;

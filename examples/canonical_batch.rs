@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::time::Instant;
 
 use damperx::ensemble::{Batch, BatchRoad};
-use damperx::iso8608::{Coherence, Iso8608, RandomRoad, RoadClass, DEFAULT_ROAD_LENGTH};
+use damperx::road::iso8608::{Coherence, Iso8608, RandomRoad, RoadClass, DEFAULT_ROAD_LENGTH};
 use damperx::stationary::Start;
 use damperx::{Controller, Lmfc, Vehicle};
 

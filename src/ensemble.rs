@@ -2,7 +2,7 @@
 //! simulated in SIMD lanes across rayon threads, with metrics streamed per road.
 //!
 //! Determinism: road i's random profile depends only on (seed, first_road + i) through its own
-//! ChaCha8 stream (see `iso8608`), every lane operation is element-wise IEEE arithmetic, and
+//! ChaCha8 stream (see `road::iso8608`), every lane operation is element-wise IEEE arithmetic, and
 //! rows are gathered in road order, so the result is bit-identical for any thread count, lane
 //! width or chunking, and `replay(i)` reproduces row i exactly.
 
@@ -15,12 +15,12 @@ use crate::controller::Controller;
 use crate::dynamics::{Coeffs, N_STATE};
 use crate::error::{check_non_negative, check_positive, Error, Result};
 use crate::integrator::{Divergence, LaneRun, NoiseSpec, Observer, Sample};
-use crate::iso8608::{Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
 use crate::lanes::{f64x2, f64x4, f64x8, Real};
 use crate::linear::{check_bump_stop_step, check_step};
 use crate::metrics::{LaneMetrics, MetricSettings, G, N_METRICS};
-use crate::road::{Road, TrackSample};
-use crate::run::{AnyRoad, Traces};
+use crate::road::iso8608::{Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
+use crate::road::{AnyRoad, LaneRoad};
+use crate::run::Traces;
 use crate::stationary::{slowest_mode, SlowestMode, Start, StationaryResponse};
 use crate::vehicle::{Vehicle, N_PLANT};
 
@@ -136,22 +136,6 @@ fn pick<T>(v: &[T], i: usize) -> &T {
         &v[0]
     } else {
         &v[i]
-    }
-}
-
-/// Roads the batch hands a lane: a generated grid or the fixed road.
-enum LaneRoad<'a> {
-    Grid(&'a TwoTrackProfile),
-    Fixed(&'a AnyRoad),
-}
-
-impl Road for LaneRoad<'_> {
-    #[inline(always)]
-    fn sample(&self, x: f64) -> TrackSample {
-        match self {
-            LaneRoad::Grid(g) => g.sample(x),
-            LaneRoad::Fixed(r) => r.sample(x),
-        }
     }
 }
 
@@ -321,20 +305,9 @@ impl Batch {
                 crate::road::check_resolved(road, v, self.dt)?;
             }
         }
-        if let BatchRoad::Iso8608(RandomRoad { spec, .. }) = &self.road {
-            // A step that travels more than one Nyquist interval of n_max cannot carry the
-            // road's band.
-            let v_max = 1.0 / (spec.n_max * self.dt);
-            if let Some(&v) = self.speeds.iter().find(|&&v| v > v_max) {
-                return Err(Error::invalid(
-                    "speed",
-                    v,
-                    format!(
-                        "<= 1/(n_max dt) = {v_max:.6} m/s on this random road (n_max = {} \
-                         cycle/m, dt = {} s): lower the speed, dt or the road's n_max",
-                        spec.n_max, self.dt
-                    ),
-                ));
+        if let BatchRoad::Iso8608(road) = &self.road {
+            for &v in &self.speeds {
+                crate::road::check_band_resolved(road, v, self.dt)?;
             }
         }
         let limit = crate::run::available_memory();

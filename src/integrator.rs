@@ -114,7 +114,10 @@ impl NoiseSpec {
             .map(|&(seed, stream)| {
                 std::array::from_fn(|j| {
                     (self.std[j] > 0.0).then(|| {
-                        crate::iso8608::chacha_for(seed ^ Self::KEY ^ ((j as u64) << 56), stream)
+                        crate::road::iso8608::chacha_for(
+                            seed ^ Self::KEY ^ ((j as u64) << 56),
+                            stream,
+                        )
                     })
                 })
             })
@@ -195,7 +198,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
             for (l, lane) in g.iter_mut().enumerate() {
                 for (j, rng) in lane.iter_mut().enumerate() {
                     let Some(rng) = rng else { continue };
-                    let e = crate::iso8608::normal_pair(rng);
+                    let e = crate::road::iso8608::normal_pair(rng);
                     z[l][j] = if first {
                         [e.0, e.1]
                     } else {

@@ -163,3 +163,39 @@ macro_rules! wide_real {
 wide_real!(wide::f64x2, 2);
 wide_real!(wide::f64x4, 4);
 wide_real!(wide::f64x8, 8);
+
+/// Compensated (Neumaier) running sum, per lane (the comfort statistics and the vibration total
+/// value sum with it): error independent of the number of terms to
+/// first order. Neumaier's branch on `|s| >= |v|` is a select, so every lane takes its own.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LaneCompSum<T> {
+    s: T,
+    c: T,
+}
+
+impl<T: Real> LaneCompSum<T> {
+    pub(crate) fn zero() -> Self {
+        LaneCompSum {
+            s: T::splat(0.0),
+            c: T::splat(0.0),
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn add(&mut self, v: T) {
+        let t = self.s + v;
+        let big_s = (self.s - t) + v;
+        let big_v = (v - t) + self.s;
+        self.c = self.c + self.s.abs().ge_select(v.abs(), big_s, big_v);
+        self.s = t;
+    }
+
+    #[inline(always)]
+    pub(crate) fn total(&self) -> T {
+        self.s + self.c
+    }
+
+    pub(crate) fn value(&self, l: usize) -> f64 {
+        self.total().lane(l)
+    }
+}

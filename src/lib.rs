@@ -14,7 +14,6 @@ pub mod dynamics;
 pub mod ensemble;
 pub mod error;
 pub mod integrator;
-pub mod iso8608;
 pub mod lanes;
 pub mod linear;
 pub mod metrics;
@@ -25,6 +24,6 @@ pub mod vehicle;
 
 pub use controller::{Controller, Lmfc, Pd, Reference};
 pub use error::{Error, Result};
-pub use road::{BumpRoad, ProfileRoad, Road, SineRoad};
-pub use run::{simulate, AnyRoad, Timing, Traces};
+pub use road::{AnyRoad, BumpRoad, ProfileRoad, Road, SineRoad};
+pub use run::{simulate, Timing, Traces};
 pub use vehicle::Vehicle;

@@ -7,42 +7,9 @@ use crate::error::{check_positive, Error, Result};
 use crate::integrator::{LaneRun, NoiseSpec, Observer, Sample};
 use crate::lanes::Real;
 use crate::linear::{check_bump_stop_step, check_step};
-use crate::road::{
-    check_resolved, BumpRoad, FlatRoad, ProfileRoad, Road, ShortestWavelength, SineRoad,
-    TrackSample,
-};
+use crate::road::{check_resolved, AnyRoad};
 use crate::stationary::StationaryResponse;
 use crate::vehicle::{Vehicle, N_PLANT};
-
-/// The road kinds a single run accepts, dispatched without dynamic calls.
-#[derive(Debug, Clone, PartialEq)]
-pub enum AnyRoad {
-    Flat,
-    Sine(SineRoad),
-    Bump(BumpRoad),
-    Profile(ProfileRoad),
-}
-
-impl Road for AnyRoad {
-    #[inline]
-    fn sample(&self, x: f64) -> TrackSample {
-        match self {
-            AnyRoad::Flat => FlatRoad.sample(x),
-            AnyRoad::Sine(r) => r.sample(x),
-            AnyRoad::Bump(r) => r.sample(x),
-            AnyRoad::Profile(r) => r.sample(x),
-        }
-    }
-
-    fn shortest_wavelength(&self) -> Option<ShortestWavelength> {
-        match self {
-            AnyRoad::Flat => None,
-            AnyRoad::Sine(r) => r.shortest_wavelength(),
-            AnyRoad::Bump(r) => r.shortest_wavelength(),
-            AnyRoad::Profile(r) => r.shortest_wavelength(),
-        }
-    }
-}
 
 /// Speed, length and step of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -37,8 +37,8 @@ use crate::actuator::Actuator;
 use crate::controller::Controller;
 use crate::dynamics::{ACT, N_STATE};
 use crate::error::{Error, Result};
-use crate::iso8608::{sinc, RoadLines};
 use crate::linear::{active_states, eigenvalues_of, eigenvector, state_space_with, N_INPUT};
+use crate::road::iso8608::{sinc, RoadLines};
 use crate::road::SineRoad;
 use crate::vehicle::{Vehicle, N_PLANT};
 
@@ -386,7 +386,7 @@ impl StationaryResponse {
 mod tests {
     use super::*;
     use crate::controller::{Lmfc, Pd};
-    use crate::iso8608::{Coherence, Iso8608, Iso8608Generator, RandomRoad, RoadClass};
+    use crate::road::iso8608::{Coherence, Iso8608, Iso8608Generator, RandomRoad, RoadClass};
 
     fn damped() -> Vehicle {
         Vehicle {
@@ -471,7 +471,7 @@ mod tests {
 mod timing {
     use super::*;
     use crate::controller::Lmfc;
-    use crate::iso8608::{
+    use crate::road::iso8608::{
         Coherence, Iso8608, Iso8608Generator, RandomRoad, RoadClass, TwoTrackProfile,
         DEFAULT_ROAD_LENGTH,
     };

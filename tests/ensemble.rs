@@ -7,8 +7,8 @@
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 
 use damperx::ensemble::{run_on_threads, Batch, BatchOutput, BatchRoad, Quantity};
-use damperx::iso8608::{Coherence, Iso8608, RandomRoad, RoadClass, DEFAULT_ROAD_LENGTH};
 use damperx::metrics::{metric_names, N_METRICS};
+use damperx::road::iso8608::{Coherence, Iso8608, RandomRoad, RoadClass, DEFAULT_ROAD_LENGTH};
 use damperx::stationary::Start;
 use damperx::{AnyRoad, Controller, Error, Lmfc, ProfileRoad, Vehicle};
 

@@ -17,8 +17,8 @@ use damperx::{
     comfort::{self, Weighting},
     controller::Controller,
     ensemble::{Batch, BatchRoad, Quantity},
-    iso8608::{self as iso, Coherence, Iso8608, RandomRoad, RoadClass},
     linear, metrics,
+    road::iso8608::{self as iso, Coherence, Iso8608, RandomRoad, RoadClass},
     stationary::Start,
     vehicle::{TyreModel, DEFAULT_BUMP_STOP_STIFFNESS},
     AnyRoad, BumpRoad, Error, Lmfc, Pd, ProfileRoad, Reference, SineRoad, Timing, Vehicle,
@@ -863,6 +863,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(|c| (c.name(), c.gd_n0()))
             .collect::<Vec<_>>(),
     )?;
-    m.add("ISO8608_N0", damperx::iso8608::N0)?;
+    m.add("ISO8608_N0", damperx::road::iso8608::N0)?;
     Ok(())
 }

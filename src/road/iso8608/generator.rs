@@ -1,401 +1,29 @@
-//! Random road profiles after ISO 8608 (wavenumber domain), for two wheel tracks.
+//! The random road itself: [`RandomRoad`] (spec plus length: the comb of spectral lines and the
+//! grid it is synthesised on), [`RoadLines`] (one road's drawn lines) and [`Iso8608Generator`]
+//! (draws the lines from the road's stream, then one inverse FFT per track onto the grid).
 //!
-//! # Model
-//!
-//! The one-sided displacement PSD of each track is
-//!
-//! ```text
-//! Gd(n) = Gd(n0) * (n / n0)^(-w)   for n_min <= n <= n_max,   0 otherwise,
-//! ```
-//!
-//! with `n` the spatial frequency in cycle/m, `n0 = 0.1` cycle/m, the waviness `w`
-//! (ISO default 2) and `Gd(n0)` the geometric mean of the road class (A: 16e-6 m^3,
-//! multiplied by 4 per class up to H: 262144e-6 m^3). "One-sided" means that the
-//! variance of a profile is `integral_{n_min}^{n_max} Gd(n) dn`. The default band is the
-//! ISO band `[0.011, 2.83]` cycle/m.
-//!
-//! The left and right tracks have that PSD each and are [`Coherence::Independent`],
-//! [`Coherence::Identical`], or correlated as two parallel tracks of an isotropic surface
-//! ([`Coherence::Isotropic`], see there for the formula and its source).
-//!
-//! # Roads
-//!
-//! A [`RandomRoad`] (spec plus road length) is a comb of spectral lines with Gaussian
-//! amplitudes and one random offset per road (see there): its samples are stationary Gaussian
-//! processes whose ensemble statistics equal those of the continuous spectrum exactly. It is
-//! synthesised by FFT onto a grid that depends only on the road ([`RandomRoad::grid_dx`]); the
-//! car sees the grid's linear interpolant ([`interpolation_gain`]).
-//!
-//! # Random numbers
-//!
-//! Each road has its own ChaCha8 generator (`rand_chacha::ChaCha8Rng`): its 32-byte key is
-//! four successive outputs of SplitMix64 started at the master `seed` (little-endian), its
-//! stream id (the 64-bit nonce) is `road_index`, its word position 0. The first 64-bit output
-//! gives the comb offset `u = (m >> 11) 2^-53 - 1/2`. Standard normal numbers come from the
-//! polar (Marsaglia) method: pairs of 53-bit uniforms `u, v = 2 m 2^-53 - 1`,
-//! `m = next_u64() >> 11`, rejected unless `0 < s = u^2 + v^2 < 1`, give
-//! `(u, v) sqrt(-2 ln s / s)`, one pair per complex amplitude. For every comb index, in
-//! increasing `k`, the left amplitude is drawn first, then the independent one that the right
-//! track mixes in (both are always drawn, whatever the coherence or the band). A road
-//! therefore depends only on `(seed, road_index)` and the [`RandomRoad`], never on which roads
-//! were generated before, on which thread, or on the car that drives it. Results are
-//! bit-identical across calls and threads of one build on one machine (the FFT algorithm
-//! rustfft picks may depend on the CPU's SIMD support, so other machines may differ in the
-//! last bits).
+//! Units: lengths and positions in m, wavenumbers in cycle/m, heights in m. Contracts: a road
+//! depends only on `(seed, road_index)` and the [`RandomRoad`] (module docs of [`super`]);
+//! a stretch's grid values do not depend on where the stretch starts.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-use rand::{RngCore, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use rustfft::num_complex::Complex;
+use num_complex::Complex64;
+use rand::RngCore;
 use rustfft::{Fft, FftPlanner};
 
-use crate::error::{check_positive, check_range, Error, Result};
+use super::coherency::Coherence;
+use super::profile::TwoTrackProfile;
+use super::rng::{normal_pair, road_rng};
+use super::spec::Iso8608;
+use super::special::sinc;
+use crate::error::{Error, Result};
 
-/// Reference spatial frequency of ISO 8608, cycle/m.
-pub const N0: f64 = 0.1;
-/// Lower end of the ISO band, cycle/m.
-pub const DEFAULT_N_MIN: f64 = 0.011;
-/// Upper end of the ISO band, cycle/m.
-pub const DEFAULT_N_MAX: f64 = 2.83;
-/// ISO default waviness.
-pub const DEFAULT_WAVINESS: f64 = 2.0;
 /// Most samples per track that [`Iso8608Generator::generate_into`] accepts.
 pub const MAX_SAMPLES: usize = 1 << 28;
 /// Largest FFT that [`Iso8608Generator::generate_into`] plans.
 pub const MAX_FFT_LEN: usize = 1 << 29;
-
-/// ISO 8608 road class.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum RoadClass {
-    A,
-    B,
-    C,
-    D,
-    E,
-    F,
-    G,
-    H,
-}
-
-impl RoadClass {
-    /// All classes, smoothest first.
-    pub const ALL: [RoadClass; 8] = [
-        RoadClass::A,
-        RoadClass::B,
-        RoadClass::C,
-        RoadClass::D,
-        RoadClass::E,
-        RoadClass::F,
-        RoadClass::G,
-        RoadClass::H,
-    ];
-
-    /// Parses "A".."H", case-insensitive, surrounding blanks ignored.
-    pub fn from_name(name: &str) -> Result<RoadClass> {
-        let t = name.trim();
-        let mut chars = t.chars();
-        if let (Some(c), None) = (chars.next(), chars.next()) {
-            let idx = match c.to_ascii_uppercase() {
-                'A' => Some(0),
-                'B' => Some(1),
-                'C' => Some(2),
-                'D' => Some(3),
-                'E' => Some(4),
-                'F' => Some(5),
-                'G' => Some(6),
-                'H' => Some(7),
-                _ => None,
-            };
-            if let Some(i) = idx {
-                return Ok(RoadClass::ALL[i]);
-            }
-        }
-        Err(Error::invalid(
-            "road_class",
-            format!("{name:?}"),
-            "one of A, B, C, D, E, F, G, H (case-insensitive)",
-        ))
-    }
-
-    /// Upper-case letter of the class.
-    pub fn name(self) -> &'static str {
-        ["A", "B", "C", "D", "E", "F", "G", "H"][self.index()]
-    }
-
-    fn index(self) -> usize {
-        self as usize
-    }
-
-    /// Geometric-mean displacement PSD `Gd(n0)` of the class, m^3 (n-domain, one-sided):
-    /// `16e-6 * 4^i` for class index i (A = 0 .. H = 7). Class bounds are half and twice this.
-    pub fn gd_n0(self) -> f64 {
-        16e-6 * 4f64.powi(self.index() as i32)
-    }
-}
-
-/// How the right track relates to the left one.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Coherence {
-    /// Left and right are independent (coherence 0).
-    Independent,
-    /// Right equals left (coherence 1).
-    Identical,
-    /// Two parallel tracks, `track_width` metres apart, of a homogeneous isotropic Gaussian
-    /// surface whose longitudinal PSD is the untruncated power law `Gd(n0) (n/n0)^(-w)`.
-    ///
-    /// Source: the isotropy hypothesis of Dodds & Robson (1973), "The description of road
-    /// surface roughness", J. Sound Vib. 31(2), 175-183: an isotropic surface is fully
-    /// described by one longitudinal PSD, and the cross-spectrum of two tracks a distance `B`
-    /// apart follows from it (the method by which Kamash & Robson (1978), "The application
-    /// of isotropy in road surface modelling", J. Sound Vib. 57, 89-100, derive track
-    /// coherences). The closed form here is worked out for the power-law PSD: the 2-D
-    /// spectrum is proportional to `|k|^-(w+1)`, and integrating it across the track gives
-    /// the real cross-spectrum `G_LR(n) = rho(n) Gd(n)` with the coherency
-    ///
-    /// ```text
-    /// rho(n) = 2^(1 - nu) / Gamma(nu) * z^nu * K_nu(z),   nu = w / 2,   z = 2 pi n B,
-    /// ```
-    ///
-    /// `K_nu` the modified Bessel function of the second kind (for the ISO default w = 2:
-    /// `rho = z K_1(z)`; w = 1: `rho = exp(-z)`; w = 3: `rho = (1 + z) exp(-z)`). `rho` falls
-    /// from 1 at n -> 0 towards 0. The magnitude-squared coherence is
-    /// `gamma^2(n) = |G_LR|^2 / (G_LL G_RR) = rho(n)^2`; the generator mixes with gain
-    /// `g = rho` (= sqrt of the magnitude-squared coherence), so the pair has this
-    /// cross-spectrum, not only this coherence. Inputs: `track_width = B` in m (> 0) and the
-    /// spec's waviness. The formula is applied to the band-limited PSD unchanged.
-    Isotropic {
-        /// Lateral distance between the two wheel tracks, m.
-        track_width: f64,
-    },
-}
-
-/// An ISO 8608 two-track road specification.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Iso8608 {
-    /// `Gd(n0)`, m^3 (see [`RoadClass::gd_n0`]).
-    pub class_gd_n0: f64,
-    /// Waviness `w`, in [1, 4].
-    pub waviness: f64,
-    /// Lower end of the band, cycle/m.
-    pub n_min: f64,
-    /// Upper end of the band, cycle/m.
-    pub n_max: f64,
-    /// Left/right relation.
-    pub coherence: Coherence,
-}
-
-impl Iso8608 {
-    /// Specification for a class, with explicit waviness and band.
-    pub fn new(
-        class: RoadClass,
-        waviness: f64,
-        n_min: f64,
-        n_max: f64,
-        coherence: Coherence,
-    ) -> Result<Self> {
-        Self::with_gd_n0(class.gd_n0(), waviness, n_min, n_max, coherence)
-    }
-
-    /// Specification with the ISO defaults: w = 2, band [0.011, 2.83] cycle/m.
-    pub fn iso(class: RoadClass, coherence: Coherence) -> Result<Self> {
-        Self::new(
-            class,
-            DEFAULT_WAVINESS,
-            DEFAULT_N_MIN,
-            DEFAULT_N_MAX,
-            coherence,
-        )
-    }
-
-    /// Specification with an arbitrary `Gd(n0)` (m^3, > 0).
-    pub fn with_gd_n0(
-        gd_n0: f64,
-        waviness: f64,
-        n_min: f64,
-        n_max: f64,
-        coherence: Coherence,
-    ) -> Result<Self> {
-        let spec = Iso8608 {
-            class_gd_n0: gd_n0,
-            waviness,
-            n_min,
-            n_max,
-            coherence,
-        };
-        spec.validate()?;
-        Ok(spec)
-    }
-
-    /// Checks every field (the fields are public, so generation checks again).
-    pub fn validate(&self) -> Result<()> {
-        check_positive("class_gd_n0", self.class_gd_n0)?;
-        check_range("waviness", self.waviness, 1.0, 4.0)?;
-        check_positive("n_min", self.n_min)?;
-        if !(self.n_max.is_finite() && self.n_max > self.n_min) {
-            return Err(Error::invalid(
-                "n_max",
-                self.n_max,
-                format!("a finite number > n_min = {}", self.n_min),
-            ));
-        }
-        if let Coherence::Isotropic { track_width } = self.coherence {
-            check_positive("track_width", track_width)?;
-        }
-        Ok(())
-    }
-
-    /// One-sided displacement PSD `Gd(n)`, m^3 per cycle/m; 0 outside `[n_min, n_max]`.
-    pub fn psd(&self, n: f64) -> f64 {
-        if n >= self.n_min && n <= self.n_max {
-            self.class_gd_n0 * (n / N0).powf(-self.waviness)
-        } else {
-            0.0
-        }
-    }
-
-    /// `integral_a^b Gd(n) dn` clipped to the band (0 if empty), m^2.
-    pub fn band_integral(&self, a: f64, b: f64) -> f64 {
-        let lo = a.max(self.n_min);
-        let hi = b.min(self.n_max);
-        if hi.is_nan() || lo.is_nan() || hi <= lo {
-            return 0.0;
-        }
-        let w = self.waviness;
-        let c = self.class_gd_n0 * N0.powf(w);
-        if (w - 1.0).abs() < 1e-12 {
-            c * (hi / lo).ln()
-        } else {
-            c * (hi.powf(1.0 - w) - lo.powf(1.0 - w)) / (1.0 - w)
-        }
-    }
-
-    /// Variance of a track, m^2: the integral of `Gd` over the band.
-    pub fn variance(&self) -> f64 {
-        self.band_integral(self.n_min, self.n_max)
-    }
-
-    /// Coherency `rho(n)` in [0, 1]: the cross-spectrum of left and right divided by `Gd(n)`
-    /// (real and non-negative for every model here).
-    pub fn coherency(&self, n: f64) -> f64 {
-        match self.coherence {
-            Coherence::Independent => 0.0,
-            Coherence::Identical => 1.0,
-            Coherence::Isotropic { track_width } => {
-                isotropic_coherency(0.5 * self.waviness, 2.0 * PI * n.abs() * track_width)
-            }
-        }
-    }
-
-    /// Magnitude-squared coherence `gamma^2(n) = rho(n)^2` of left and right.
-    pub fn coherence_sq(&self, n: f64) -> f64 {
-        let r = self.coherency(n);
-        r * r
-    }
-}
-
-/// `2^(1-nu)/Gamma(nu) z^nu K_nu(z)`: 1 at z = 0, decreasing to 0.
-fn isotropic_coherency(nu: f64, z: f64) -> f64 {
-    if z < 1e-12 {
-        return 1.0;
-    }
-    if z > 700.0 {
-        return 0.0;
-    }
-    let log_pref = (1.0 - nu) * std::f64::consts::LN_2 - ln_gamma(nu) + nu * z.ln() - z;
-    (log_pref.exp() * scaled_bessel_k(nu, z)).min(1.0)
-}
-
-/// `exp(z) K_nu(z)` for z > 0 from `K_nu(z) = integral_0^inf exp(-z cosh t) cosh(nu t) dt`,
-/// by the trapezoidal rule (step 0.05), which converges geometrically fast for this smooth,
-/// doubly exponentially decaying integrand.
-fn scaled_bessel_k(nu: f64, z: f64) -> f64 {
-    const H: f64 = 0.05;
-    let mut sum = 0.5; // f(0) / 2, f(t) = exp(-z (cosh t - 1)) cosh(nu t)
-    let mut j = 1u32;
-    loop {
-        let t = H * f64::from(j);
-        let e = z * (t.cosh() - 1.0);
-        if e > nu * t + 50.0 {
-            break;
-        }
-        sum += (-e).exp() * (nu * t).cosh();
-        j += 1;
-    }
-    sum * H
-}
-
-/// ln Gamma(x) for x >= 0.5 (Lanczos approximation, g = 7, nine terms, ~1e-15 relative).
-fn ln_gamma(x: f64) -> f64 {
-    const G: f64 = 7.0;
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    let x = x - 1.0;
-    let mut a = C[0];
-    for (i, &c) in C.iter().enumerate().skip(1) {
-        a += c / (x + i as f64);
-    }
-    let t = x + G + 0.5;
-    0.5 * (2.0 * PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
-}
-
-/// Heights of the two tracks on the grid `x_i = x0 + i dx`, m.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct TwoTrackProfile {
-    /// Position of the first sample, m.
-    pub x0: f64,
-    /// Sample spacing, m.
-    pub dx: f64,
-    /// Left-track heights, m.
-    pub left: Vec<f64>,
-    /// Right-track heights, m.
-    pub right: Vec<f64>,
-}
-
-impl TwoTrackProfile {
-    /// Number of samples per track.
-    pub fn len(&self) -> usize {
-        self.left.len()
-    }
-
-    /// True when there are no samples.
-    pub fn is_empty(&self) -> bool {
-        self.left.is_empty()
-    }
-
-    /// `(left, right)` height at `x`, linearly interpolated; `(0, 0)` outside
-    /// `[x0, x0 + (len - 1) dx]` (and for NaN).
-    pub fn height(&self, x: f64) -> (f64, f64) {
-        let n = self.left.len().min(self.right.len());
-        if n == 0 || self.dx.is_nan() || self.dx <= 0.0 {
-            return (0.0, 0.0);
-        }
-        let t = (x - self.x0) / self.dx;
-        let last = (n - 1) as f64;
-        if t.is_nan() || t < 0.0 || t > last {
-            return (0.0, 0.0);
-        }
-        let i = (t.floor() as usize).min(n - 1);
-        if i == n - 1 {
-            return (self.left[i], self.right[i]);
-        }
-        let f = t - i as f64;
-        (
-            self.left[i] + f * (self.left[i + 1] - self.left[i]),
-            self.right[i] + f * (self.right[i + 1] - self.right[i]),
-        )
-    }
-}
 
 /// Default length of one random road, m: long enough for 45 s at 20 m/s, short enough that
 /// synthesising it costs less than driving 10 s of it (see BENCHMARKS.md).
@@ -417,16 +45,6 @@ pub const GRID_PER_WAVELENGTH: f64 = 8.0;
 pub fn interpolation_gain(n: f64, dx: f64) -> f64 {
     let s = sinc(n * dx);
     (s * s) * (s * s)
-}
-
-/// `sin(pi x) / (pi x)`, 1 at 0.
-pub fn sinc(x: f64) -> f64 {
-    if x.abs() < 1e-8 {
-        1.0
-    } else {
-        let px = PI * x;
-        px.sin() / px
-    }
 }
 
 /// Smallest `2^a 3^b 5^c >= n` (FFT-friendly sizes waste less than powers of two).
@@ -567,9 +185,9 @@ pub struct RoadLines {
     /// Line spacing `1 / length`, cycle/m.
     pub spacing: f64,
     /// Left-track amplitudes `Z_k`, m.
-    pub left: Vec<Complex<f64>>,
+    pub left: Vec<Complex64>,
     /// Right-track amplitudes, m.
-    pub right: Vec<Complex<f64>>,
+    pub right: Vec<Complex64>,
 }
 
 impl RoadLines {
@@ -584,7 +202,7 @@ impl RoadLines {
         let (mut l, mut r) = (0.0, 0.0);
         for i in 0..self.left.len() {
             let (s, c) = (2.0 * PI * self.wavenumber(i) * x).sin_cos();
-            let e = Complex::new(c, s);
+            let e = Complex64::new(c, s);
             l += (self.left[i] * e).re;
             r += (self.right[i] * e).re;
         }
@@ -606,9 +224,9 @@ pub struct Iso8608Generator {
     rho: Vec<f64>,
     k_table: f64,
     /// FFT buffers of the left and right track.
-    left: Vec<Complex<f64>>,
-    right: Vec<Complex<f64>>,
-    scratch: Vec<Complex<f64>>,
+    left: Vec<Complex64>,
+    right: Vec<Complex64>,
+    scratch: Vec<Complex64>,
 }
 
 impl std::fmt::Debug for Iso8608Generator {
@@ -626,7 +244,7 @@ impl Iso8608Generator {
         road.validate()?;
         let n_grid = road.grid_len();
         let fft = FftPlanner::new().plan_fft_inverse(n_grid);
-        let scratch = vec![Complex::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        let scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
         let range = road.lines();
         let k_table = *range.start() as f64 - 1.0;
         let points = (range.end() - range.start() + 3) * RHO_STEPS + 1;
@@ -703,13 +321,13 @@ impl Iso8608Generator {
             let (a1, b1) = normal_pair(&mut rng);
             let (a2, b2) = normal_pair(&mut rng);
             let amp = (spec.psd(n) * dn).sqrt();
-            let l = Complex::new(a1, b1) * amp;
+            let l = Complex64::new(a1, b1) * amp;
             let r = if spec.coherence == Coherence::Identical {
                 l
             } else {
                 let g = self.coherency(k as f64 + out.offset);
                 let h = (1.0 - g * g).max(0.0).sqrt();
-                l * g + Complex::new(a2, b2) * (amp * h)
+                l * g + Complex64::new(a2, b2) * (amp * h)
             };
             out.left.push(l);
             out.right.push(r);
@@ -744,7 +362,7 @@ impl Iso8608Generator {
             ));
         }
         let n = self.n_grid;
-        let zero = Complex::new(0.0, 0.0);
+        let zero = Complex64::new(0.0, 0.0);
         let identical = self.road.spec.coherence == Coherence::Identical;
         for (buf, amps) in [
             (&mut self.left, &lines.left),
@@ -773,12 +391,12 @@ impl Iso8608Generator {
         // 64 points so that the recurrence's rounding never accumulates.
         let step = 2.0 * PI * lines.offset / n as f64;
         let (s1, c1) = step.sin_cos();
-        let rot = Complex::new(c1, s1);
+        let rot = Complex64::new(c1, s1);
         // Blocks start at multiples of 64 in j, so a grid point's value never depends on
         // where the stretch asked for begins.
         let exact = |j: i64| {
             let (s, c) = (step * j as f64).sin_cos();
-            Complex::new(c, s)
+            Complex64::new(c, s)
         };
         let mut p = exact(j_lo - j_lo.rem_euclid(64));
         for _ in 0..j_lo.rem_euclid(64) {
@@ -834,76 +452,11 @@ impl Iso8608Generator {
     }
 }
 
-/// SplitMix64 step: advances `state` and returns the next output.
-fn splitmix64(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// The generator of one road: key from SplitMix64(seed), stream = road_index.
-/// The generator of stream `stream` under master `seed` (the scheme of the module docs); other
-/// modules derive their own streams from it with a domain-separated seed.
-pub(crate) fn chacha_for(seed: u64, stream: u64) -> ChaCha8Rng {
-    road_rng(seed, stream)
-}
-
-fn road_rng(seed: u64, road_index: u64) -> ChaCha8Rng {
-    let mut state = seed;
-    let mut key = [0u8; 32];
-    for chunk in key.chunks_exact_mut(8) {
-        chunk.copy_from_slice(&splitmix64(&mut state).to_le_bytes());
-    }
-    let mut rng = ChaCha8Rng::from_seed(key);
-    rng.set_stream(road_index);
-    rng
-}
-
-/// Two independent standard normals (polar method).
-pub(crate) fn normal_pair(rng: &mut ChaCha8Rng) -> (f64, f64) {
-    // Marsaglia's polar method: two uniforms in the unit disc give two independent standard
-    // normals with one log and one sqrt (no sin/cos, which dominated Box-Muller's cost).
-    const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
-    loop {
-        let u = (rng.next_u64() >> 11) as f64 * SCALE * 2.0 - 1.0;
-        let v = (rng.next_u64() >> 11) as f64 * SCALE * 2.0 - 1.0;
-        let s = u * u + v * v;
-        if s > 0.0 && s < 1.0 {
-            let f = (-2.0 * s.ln() / s).sqrt();
-            return (u * f, v * f);
-        }
-    }
-}
-
-impl crate::road::Road for TwoTrackProfile {
-    /// Linear interpolation of the grid with the segment's slope; zero outside the grid.
-    #[inline(always)]
-    fn sample(&self, x: f64) -> crate::road::TrackSample {
-        let n = self.left.len();
-        let u = (x - self.x0) / self.dx;
-        // `u.is_nan()` catches a NaN x, which every comparison would let through.
-        if u.is_nan() || u < 0.0 || n < 2 || u > (n - 1) as f64 {
-            return crate::road::TrackSample::default();
-        }
-        let i = (u as usize).min(n - 2);
-        let w = u - i as f64;
-        let inv = 1.0 / self.dx;
-        let (l0, l1) = (self.left[i], self.left[i + 1]);
-        let (r0, r1) = (self.right[i], self.right[i + 1]);
-        crate::road::TrackSample {
-            left: l0 + w * (l1 - l0),
-            right: r0 + w * (r1 - r0),
-            left_slope: (l1 - l0) * inv,
-            right_slope: (r1 - r0) * inv,
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::road::iso8608::coherency::isotropic_coherency;
+    use crate::road::iso8608::spec::RoadClass;
 
     // ---------- small Welch estimator (Hann window, 50 % overlap), independent of the
     // generator: only rustfft's forward transform is shared.
@@ -914,7 +467,7 @@ mod tests {
         fft: Arc<dyn Fft<f64>>,
         sll: Vec<f64>,
         srr: Vec<f64>,
-        slr: Vec<Complex<f64>>,
+        slr: Vec<Complex64>,
         count: usize,
     }
 
@@ -931,19 +484,19 @@ mod tests {
                 fft,
                 sll: vec![0.0; seg / 2 + 1],
                 srr: vec![0.0; seg / 2 + 1],
-                slr: vec![Complex::new(0.0, 0.0); seg / 2 + 1],
+                slr: vec![Complex64::new(0.0, 0.0); seg / 2 + 1],
                 count: 0,
             }
         }
 
         fn add(&mut self, left: &[f64], right: &[f64]) {
-            let mut a = vec![Complex::new(0.0, 0.0); self.seg];
-            let mut b = vec![Complex::new(0.0, 0.0); self.seg];
+            let mut a = vec![Complex64::new(0.0, 0.0); self.seg];
+            let mut b = vec![Complex64::new(0.0, 0.0); self.seg];
             let mut start = 0;
             while start + self.seg <= left.len() {
                 for j in 0..self.seg {
-                    a[j] = Complex::new(left[start + j] * self.window[j], 0.0);
-                    b[j] = Complex::new(right[start + j] * self.window[j], 0.0);
+                    a[j] = Complex64::new(left[start + j] * self.window[j], 0.0);
+                    b[j] = Complex64::new(right[start + j] * self.window[j], 0.0);
                 }
                 self.fft.process(&mut a);
                 self.fft.process(&mut b);
@@ -987,10 +540,10 @@ mod tests {
         }
 
         /// (PSD left, PSD right, cross) averaged over bins k-h..=k+h.
-        fn around(&self, n: f64, h: usize) -> (f64, f64, Complex<f64>) {
+        fn around(&self, n: f64, h: usize) -> (f64, f64, Complex64) {
             let k = self.bin(n);
             let s = self.scale();
-            let (mut l, mut r, mut c) = (0.0, 0.0, Complex::new(0.0, 0.0));
+            let (mut l, mut r, mut c) = (0.0, 0.0, Complex64::new(0.0, 0.0));
             for j in k - h..=k + h {
                 l += self.sll[j];
                 r += self.srr[j];
@@ -1019,65 +572,6 @@ mod tests {
             w.add(&p.left, &p.right);
         }
         w
-    }
-
-    #[test]
-    fn class_table_and_names() {
-        // Compared with the ISO 8608 geometric-mean table, 1e-6 m^3.
-        let table = [
-            16.0, 64.0, 256.0, 1024.0, 4096.0, 16384.0, 65536.0, 262144.0,
-        ];
-        for (c, t) in RoadClass::ALL.iter().zip(table) {
-            assert!((c.gd_n0() - t * 1e-6).abs() < 1e-18);
-            assert_eq!(RoadClass::from_name(c.name()).unwrap(), *c);
-            assert_eq!(RoadClass::from_name(&c.name().to_lowercase()).unwrap(), *c);
-        }
-        match RoadClass::from_name("X") {
-            Err(Error::InvalidParameter { name, allowed, .. }) => {
-                assert_eq!(name, "road_class");
-                assert!(allowed.contains('A') && allowed.contains('H'));
-            }
-            other => panic!("expected road_class error, got {other:?}"),
-        }
-        assert!(RoadClass::from_name("").is_err());
-        assert!(RoadClass::from_name("AB").is_err());
-    }
-
-    #[test]
-    fn psd_values_and_band() {
-        let s = Iso8608::iso(RoadClass::C, Coherence::Independent).unwrap();
-        assert_eq!(s.psd(0.1), 256e-6);
-        assert!((s.psd(1.0) - 256e-6 * 0.01).abs() < 1e-15);
-        assert_eq!(s.psd(0.005), 0.0);
-        assert_eq!(s.psd(3.0), 0.0);
-        // Analytic variance for w = 2: Gd(n0) n0^2 (1/n_min - 1/n_max).
-        let v = 256e-6 * 0.01 * (1.0 / 0.011 - 1.0 / 2.83);
-        assert!((s.variance() / v - 1.0).abs() < 1e-12);
-        // w = 1 branch: Gd(n0) n0 ln(n_max/n_min).
-        let s1 = Iso8608::new(RoadClass::C, 1.0, 0.011, 2.83, Coherence::Independent).unwrap();
-        assert!((s1.variance() / (256e-6 * 0.1 * (2.83f64 / 0.011).ln()) - 1.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn bessel_coherency_closed_forms() {
-        // Compared with closed forms: nu = 1/2 -> exp(-z), nu = 3/2 -> (1+z) exp(-z),
-        // and z K1(z) at z = 1 (K1(1) = 0.601907230197235, tables); tolerance 1e-10.
-        for &z in &[1e-6, 0.01, 0.3, 1.0, 3.0, 10.0, 40.0] {
-            assert!(
-                (isotropic_coherency(0.5, z) - (-z).exp()).abs() < 1e-10,
-                "z={z}"
-            );
-            assert!(
-                (isotropic_coherency(1.5, z) - (1.0 + z) * (-z).exp()).abs() < 1e-10,
-                "z={z}"
-            );
-        }
-        assert!((isotropic_coherency(1.0, 1.0) - 0.601_907_230_197_235).abs() < 1e-10);
-        // Gamma: Gamma(1/2) = sqrt(pi), Gamma(5) = 24.
-        assert!((ln_gamma(0.5) - PI.sqrt().ln()).abs() < 1e-13);
-        assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-13);
-        let s = Iso8608::iso(RoadClass::A, Coherence::Isotropic { track_width: 1.5 }).unwrap();
-        assert!(s.coherence_sq(0.01) > 0.95 && s.coherence_sq(1.0) < 1e-3);
     }
 
     #[test]
@@ -1368,63 +862,8 @@ mod tests {
     }
 
     #[test]
-    fn height_interpolates() {
-        let p = TwoTrackProfile {
-            x0: 10.0,
-            dx: 0.5,
-            left: vec![0.0, 1.0, 3.0],
-            right: vec![2.0, 2.0, -2.0],
-        };
-        assert_eq!(p.height(10.0), (0.0, 2.0));
-        assert_eq!(p.height(10.25), (0.5, 2.0));
-        assert_eq!(p.height(10.75), (2.0, 0.0));
-        assert_eq!(p.height(11.0), (3.0, -2.0));
-        assert_eq!(p.height(9.99), (0.0, 0.0));
-        assert_eq!(p.height(11.01), (0.0, 0.0));
-        assert_eq!(p.height(f64::NAN), (0.0, 0.0));
-    }
-
-    #[test]
-    fn bad_inputs() {
-        let name = |r: Result<Iso8608>| match r {
-            Err(Error::InvalidParameter { name, .. }) => name,
-            other => panic!("expected an error, got {other:?}"),
-        };
+    fn bad_roads_are_errors() {
         let ind = Coherence::Independent;
-        assert_eq!(
-            name(Iso8608::new(RoadClass::A, f64::NAN, 0.011, 2.83, ind)),
-            "waviness"
-        );
-        assert_eq!(
-            name(Iso8608::new(RoadClass::A, 0.5, 0.011, 2.83, ind)),
-            "waviness"
-        );
-        assert_eq!(
-            name(Iso8608::new(RoadClass::A, 4.5, 0.011, 2.83, ind)),
-            "waviness"
-        );
-        assert_eq!(
-            name(Iso8608::new(RoadClass::A, 2.0, 0.0, 2.83, ind)),
-            "n_min"
-        );
-        assert_eq!(
-            name(Iso8608::new(RoadClass::A, 2.0, 1.0, 1.0, ind)),
-            "n_max"
-        );
-        assert_eq!(
-            name(Iso8608::new(RoadClass::A, 2.0, 2.0, 1.0, ind)),
-            "n_max"
-        );
-        assert_eq!(
-            name(Iso8608::new(RoadClass::A, 2.0, 0.011, f64::INFINITY, ind)),
-            "n_max"
-        );
-        let bad_b = Coherence::Isotropic { track_width: -1.0 };
-        assert_eq!(
-            name(Iso8608::new(RoadClass::A, 2.0, 0.011, 2.83, bad_b)),
-            "track_width"
-        );
-
         let spec = Iso8608::iso(RoadClass::A, ind).unwrap();
         let rname = |r: Result<RandomRoad>| match r {
             Err(Error::InvalidParameter { name, .. }) => name,

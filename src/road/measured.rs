@@ -1,0 +1,199 @@
+//! A measured two-track profile ([`ProfileRoad`]): heights (m) at strictly increasing
+//! distances (m), linearly interpolated, zero outside; and its smoothing resample, which makes a
+//! profile finer than a run's step resolves drivable.
+
+use super::{Feature, Road, ShortestWavelength, TrackSample};
+use crate::error::{check_finite, check_positive, Error, Result};
+
+/// A measured two-track profile: heights at strictly increasing distances, linearly
+/// interpolated, zero outside `[x[0], x[n-1]]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileRoad {
+    x: Vec<f64>,
+    left: Vec<f64>,
+    right: Vec<f64>,
+    /// Set when `x` is a uniform grid, so lookup is O(1) instead of a bisection.
+    uniform: Option<(f64, f64)>,
+    /// Smallest sample spacing, m, and whether either track has a non-zero height.
+    dx_min: f64,
+    any_height: bool,
+}
+
+impl ProfileRoad {
+    pub fn new(x: Vec<f64>, left: Vec<f64>, right: Vec<f64>) -> Result<Self> {
+        if x.len() < 2 {
+            return Err(Error::Shape {
+                name: "x".into(),
+                detail: format!("needs at least 2 points, got {}", x.len()),
+            });
+        }
+        for (name, v) in [("left", &left), ("right", &right)] {
+            if v.len() != x.len() {
+                return Err(Error::Shape {
+                    name: name.into(),
+                    detail: format!("has {} points but x has {}", v.len(), x.len()),
+                });
+            }
+        }
+        for (name, v) in [("x", &x), ("left", &left), ("right", &right)] {
+            if let Some(i) = v.iter().position(|h| !h.is_finite()) {
+                return Err(Error::invalid(
+                    format!("{name}[{i}]"),
+                    v[i],
+                    "finite values",
+                ));
+            }
+        }
+        if let Some(i) = x.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(Error::invalid(
+                format!("x[{}]", i + 1),
+                x[i + 1],
+                format!("strictly increasing distances (x[{i}] = {})", x[i]),
+            ));
+        }
+        let n = x.len();
+        let dx = (x[n - 1] - x[0]) / (n - 1) as f64;
+        let uniform = x
+            .iter()
+            .enumerate()
+            .all(|(i, &xi)| (xi - (x[0] + i as f64 * dx)).abs() <= 1e-9 * dx.max(1.0))
+            .then_some((x[0], dx));
+        let dx_min = x
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+        let any_height = left.iter().chain(&right).any(|&h| h != 0.0);
+        Ok(ProfileRoad {
+            x,
+            left,
+            right,
+            uniform,
+            dx_min,
+            any_height,
+        })
+    }
+
+    /// Sample distances, m.
+    pub fn x(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// Left and right track heights, m.
+    pub fn tracks(&self) -> (&[f64], &[f64]) {
+        (&self.left, &self.right)
+    }
+
+    /// The profile smoothed by a moving average of length `dx` (m) and resampled on the
+    /// uniform grid `x[0] + k dx` up to the first point at or past `x[n-1]`: the new height at
+    /// each grid point is the exact mean of this profile (its linear interpolant, zero outside
+    /// the extent) over the window of length `dx` centred there. The average's response is
+    /// `sinc(n dx)` (n in cycle/m): 0.64 at the new grid's Nyquist wavenumber `1/(2 dx)`, 0 at
+    /// `1/dx`, 0.9 at `1/(4 dx)`. This is how a profile finer than a run's step resolves is
+    /// made drivable: `dx >= MIN_STEPS_PER_PERIOD speed dt / 2`.
+    pub fn resample(&self, dx: f64) -> Result<ProfileRoad> {
+        check_positive("dx", dx)?;
+        let (x0, x1) = (self.x[0], self.x[self.x.len() - 1]);
+        let m = ((x1 - x0) / dx * (1.0 - 1e-12)).ceil().max(1.0);
+        if m > 1e8 {
+            return Err(Error::invalid(
+                "dx",
+                dx,
+                format!(
+                    "a spacing giving at most 1e8 points over the {} m profile",
+                    x1 - x0
+                ),
+            ));
+        }
+        let m = m as usize;
+        let mean = |v: &[f64]| -> Vec<f64> {
+            let cum = self.cumulative(v);
+            (0..=m)
+                .map(|k| {
+                    let c = x0 + k as f64 * dx;
+                    (self.integral_to(v, &cum, c + 0.5 * dx)
+                        - self.integral_to(v, &cum, c - 0.5 * dx))
+                        / dx
+                })
+                .collect()
+        };
+        ProfileRoad::uniform(x0, dx, mean(&self.left), mean(&self.right))
+    }
+
+    /// `int_{x[0]}^{x[i]}` of the interpolant of `v`, for every i (exact: trapezoids).
+    fn cumulative(&self, v: &[f64]) -> Vec<f64> {
+        let mut cum = Vec::with_capacity(v.len());
+        let mut acc = 0.0;
+        cum.push(0.0);
+        for i in 1..v.len() {
+            acc += 0.5 * (v[i] + v[i - 1]) * (self.x[i] - self.x[i - 1]);
+            cum.push(acc);
+        }
+        cum
+    }
+
+    /// `int_{-inf}^{x}` of the zero-extended interpolant of `v`, given its [`cumulative`] sums.
+    fn integral_to(&self, v: &[f64], cum: &[f64], x: f64) -> f64 {
+        let n = self.x.len();
+        if x <= self.x[0] {
+            return 0.0;
+        }
+        if x >= self.x[n - 1] {
+            return cum[n - 1];
+        }
+        let i = self.segment(x).unwrap_or(n - 2);
+        let (xa, h) = (self.x[i], self.x[i + 1] - self.x[i]);
+        let u = x - xa;
+        cum[i] + u * v[i] + u * u / (2.0 * h) * (v[i + 1] - v[i])
+    }
+
+    /// A profile on the uniform grid `x_i = x0 + i dx`.
+    pub fn uniform(x0: f64, dx: f64, left: Vec<f64>, right: Vec<f64>) -> Result<Self> {
+        check_finite("x0", x0)?;
+        check_positive("dx", dx)?;
+        let x = (0..left.len()).map(|i| x0 + i as f64 * dx).collect();
+        Self::new(x, left, right)
+    }
+
+    /// Index of the segment `[x_i, x_{i+1}]` that holds `x`, or None outside the profile.
+    #[inline]
+    fn segment(&self, x: f64) -> Option<usize> {
+        let n = self.x.len();
+        if !(x >= self.x[0] && x <= self.x[n - 1]) {
+            return None;
+        }
+        let i = match self.uniform {
+            Some((x0, dx)) => ((x - x0) / dx) as usize,
+            None => self.x.partition_point(|&xi| xi <= x).saturating_sub(1),
+        };
+        Some(i.min(n - 2))
+    }
+}
+
+impl Road for ProfileRoad {
+    #[inline]
+    fn sample(&self, x: f64) -> TrackSample {
+        let Some(i) = self.segment(x) else {
+            return TrackSample::default();
+        };
+        let (x0, x1) = (self.x[i], self.x[i + 1]);
+        let w = (x - x0) / (x1 - x0);
+        let inv = 1.0 / (x1 - x0);
+        let lerp = |v: &[f64]| (v[i] + w * (v[i + 1] - v[i]), (v[i + 1] - v[i]) * inv);
+        let (left, left_slope) = lerp(&self.left);
+        let (right, right_slope) = lerp(&self.right);
+        TrackSample {
+            left,
+            right,
+            left_slope,
+            right_slope,
+        }
+    }
+
+    /// The Nyquist wavelength of the linear interpolant at the smallest sample spacing.
+    fn shortest_wavelength(&self) -> Option<ShortestWavelength> {
+        self.any_height.then_some(ShortestWavelength {
+            wavelength: 2.0 * self.dx_min,
+            feature: Feature::Spacing,
+        })
+    }
+}

@@ -1,0 +1,165 @@
+//! Two-track road inputs. A road gives the height of its left and right track, and their slopes,
+//! at a distance `x` (m) along the path. At speed `v` the front wheels are at `x = v t` and the
+//! rear wheels at `x - L`: the rear axle sees the same tracks delayed by `L / v`.
+//!
+//! Resolution: RK4 samples the road only at its stages (t, t + dt/2, t + dt), so a road whose
+//! shortest wavelength the car crosses in a few steps is integrated silently wrong (a 3 cm
+//! sine at 20 m/s and dt = 1 ms, 1.5 steps per wavelength, gives the paper car's front-left
+//! wheel RMS 21 % high against the converged dt = 1e-5 s value). [`check_resolved`]
+//! refuses such a run: the shortest wavelength `lambda` a fixed road carries must take at least
+//! [`MIN_STEPS_PER_PERIOD`] steps, `dt <= lambda / (MIN_STEPS_PER_PERIOD v)`. The shortest
+//! wavelength is the sine's own; for a bump `2 ramp` (a linear ramp is half a period of its
+//! shortest component; a zero-length ramp, a step, is refused by [`BumpRoad::new`]); for a
+//! measured profile `2 dx_min`, the Nyquist wavelength of its linear interpolant at its
+//! smallest sample spacing ([`ProfileRoad::resample`] coarsens a profile that is too fine).
+//!
+//! # Files
+//!
+//! This file holds what every road shares: the [`Road`] trait with its [`TrackSample`], the
+//! resolution rule ([`check_resolved`]) and the rear delay ([`corner_input`]). The roads
+//! themselves: [`fixed`] (flat, sine, bump: closed forms), [`measured`] (a measured profile,
+//! [`ProfileRoad`]), [`iso8608`] (random roads after ISO 8608: spec, coherency, generator,
+//! random numbers, grid). [`any`] is the closed set of fixed roads a run accepts ([`AnyRoad`]),
+//! and [`lane`] what one lane of an ensemble drives (a generated grid or a fixed road) with the
+//! rule a random road's grid puts on speed and step.
+
+use crate::error::{significant, Error, Result};
+
+pub mod any;
+pub mod fixed;
+pub mod iso8608;
+pub mod lane;
+pub mod measured;
+
+pub use any::AnyRoad;
+pub use fixed::{BumpRoad, FlatRoad, SineRoad};
+pub use lane::check_band_resolved;
+pub(crate) use lane::LaneRoad;
+pub use measured::ProfileRoad;
+
+/// Fewest RK4 steps per period of the shortest wavelength of a fixed road (at the car's speed)
+/// and of the sensor-noise bandwidth. At 8 steps per wavelength the wheels' steady-state
+/// response to a sine is within 0.1 % of the exact one (0.04 % on the damped car under PD;
+/// tested), falling as dt^4; at 2 steps per wavelength the road is not resolved at all.
+pub const MIN_STEPS_PER_PERIOD: f64 = 8.0;
+
+/// What sets a fixed road's shortest wavelength.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Feature {
+    /// A sine's wavelength.
+    Wavelength,
+    /// A bump's ramp, half a period: wavelength `2 ramp`.
+    Ramp,
+    /// A profile's smallest sample spacing: wavelength `2 dx_min`.
+    Spacing,
+}
+
+/// The shortest wavelength a road carries (m) and what sets it, for the resolution check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShortestWavelength {
+    pub wavelength: f64,
+    pub feature: Feature,
+}
+
+/// Heights (m) and slopes (m/m) of both tracks at one distance.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TrackSample {
+    pub left: f64,
+    pub right: f64,
+    pub left_slope: f64,
+    pub right_slope: f64,
+}
+
+/// Anything that can be driven over.
+pub trait Road: Sync {
+    /// Both tracks at distance `x` (m). Defined for every real `x`, negative included.
+    fn sample(&self, x: f64) -> TrackSample;
+
+    /// The shortest wavelength the road carries, if it has one to resolve (`None`: flat, or
+    /// a generated road that checks its own band).
+    fn shortest_wavelength(&self) -> Option<ShortestWavelength> {
+        None
+    }
+}
+
+/// Refuses a step too coarse for the road at `speed` (m/s): the car must take at least
+/// [`MIN_STEPS_PER_PERIOD`] steps of `dt` (s) over the road's shortest wavelength. The error
+/// names `dt` and states the wavelength, the speed, the largest dt and the remedies.
+pub fn check_resolved<R: Road + ?Sized>(road: &R, speed: f64, dt: f64) -> Result<()> {
+    let Some(s) = road.shortest_wavelength() else {
+        return Ok(());
+    };
+    let steps = s.wavelength / (speed * dt);
+    // A relative slack so that a step set exactly at the limit (e.g. 0.5 m ramps at 20 m/s
+    // and dt = lambda / (8 v)) is not refused by rounding.
+    if steps >= MIN_STEPS_PER_PERIOD * (1.0 - 1e-9) {
+        return Ok(());
+    }
+    let n = MIN_STEPS_PER_PERIOD;
+    let max_dt = s.wavelength / (n * speed);
+    // The shortest wavelength this dt resolves at this speed.
+    let need = n * speed * dt;
+    let sig = |v: f64| significant(v, 6);
+    let lambda = sig(s.wavelength);
+    let (feature, remedy) = match s.feature {
+        Feature::Wavelength => (
+            format!("the sine's wavelength {lambda} m"),
+            format!("use a wavelength of at least {} m", sig(need)),
+        ),
+        Feature::Ramp => (
+            format!(
+                "the bump's {} m ramps (wavelength 2 ramp = {lambda} m)",
+                sig(s.wavelength / 2.0)
+            ),
+            format!("use ramps of at least {} m", sig(need / 2.0)),
+        ),
+        Feature::Spacing => (
+            format!(
+                "the profile's smallest sample spacing {} m (wavelength 2 dx = {lambda} m)",
+                sig(s.wavelength / 2.0)
+            ),
+            format!(
+                "resample or smooth the profile to a spacing of at least {} m \
+                 (ProfileRoad.resample(dx) does both)",
+                sig(need / 2.0)
+            ),
+        ),
+    };
+    Err(Error::invalid(
+        "dt",
+        dt,
+        format!(
+            "dt <= {max_dt:.4e} s on this road: at {} m/s the car crosses {feature} in \
+             {steps:.2} steps, fewer than the {n} per wavelength RK4 needs to resolve it \
+             (dt <= wavelength / ({n} speed)); lower dt, or {remedy}",
+            sig(speed)
+        ),
+    ))
+}
+
+/// Road heights and vertical velocities under the four corners (fl, fr, rl, rr).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CornerInput {
+    /// Height under each corner, m.
+    pub height: [f64; 4],
+    /// Vertical velocity of the road under each corner, m/s (slope times speed).
+    pub velocity: [f64; 4],
+}
+
+/// Evaluates a road under the four wheels at time `t` for a car at constant `speed` whose front
+/// axle is at x = 0 at t = 0.
+#[inline(always)]
+pub fn corner_input<R: Road + ?Sized>(road: &R, speed: f64, wheelbase: f64, t: f64) -> CornerInput {
+    let xf = speed * t;
+    let front = road.sample(xf);
+    let rear = road.sample(xf - wheelbase);
+    CornerInput {
+        height: [front.left, front.right, rear.left, rear.right],
+        velocity: [
+            speed * front.left_slope,
+            speed * front.right_slope,
+            speed * rear.left_slope,
+            speed * rear.right_slope,
+        ],
+    }
+}
