@@ -19,6 +19,7 @@ pub mod lti;
 use std::sync::Arc;
 
 use crate::error::{Error, Result};
+use crate::vehicle::Vehicle;
 pub use lti::{Lti, LtiOutputs, Measurement};
 
 /// Body modes in controller order.
@@ -212,7 +213,7 @@ impl Controller {
 
     /// The full-state gain `K` of `f = -K x` for the state-feedback laws (skyhook is one, its
     /// rows built from the vehicle's geometry); `None` for the modal laws.
-    pub fn state_gain(&self, v: &crate::vehicle::Vehicle) -> Option<[[f64; 14]; 4]> {
+    pub fn state_gain(&self, v: &Vehicle) -> Option<[[f64; 14]; 4]> {
         match self {
             Controller::Skyhook { c_sky } => {
                 let (l, s) = (v.levers(), v.sides());
@@ -255,6 +256,70 @@ impl Controller {
     /// Number of controller states the kernel integrates for this law (the LTI order).
     pub fn order(&self) -> usize {
         self.lti().map_or(0, |l| l.order)
+    }
+
+    /// This controller written as a linear output-feedback law on `vehicle`, so a user can
+    /// extend it (preview, filters) and run the result as an [`Lti`]. The laws are MODEL.md's:
+    /// PD and LMFC give modal demands from the six body signals (LMFC with its reference model
+    /// as the three states, fed by the demand and its rate); skyhook and state feedback give
+    /// corner forces. Equal to the built-in law up to rounding (tested to 1e-12).
+    pub fn to_lti(&self, vehicle: &Vehicle) -> Result<Lti> {
+        use lti::Matrix;
+        let body: Vec<String> = (0..3)
+            .flat_map(|j| [Measurement::Body(j), Measurement::BodyRate(j)])
+            .map(|m| m.name())
+            .collect();
+        let empty = |r: usize, c: usize| Matrix::new(r, c, vec![0.0; r * c]);
+        let g = [vehicle.ms, vehicle.iyy, vehicle.ixx];
+        let forces = |k: &[[f64; 14]; 4]| {
+            // f = -K x with the body states as the controller sees them and the wheel states.
+            let names: Vec<String> = (0..3)
+                .flat_map(|j| [Measurement::Body(j), Measurement::BodyRate(j)])
+                .chain((0..4).flat_map(|i| [Measurement::Wheel(i), Measurement::WheelRate(i)]))
+                .map(|m| m.name())
+                .collect();
+            let d: Vec<f64> = k.iter().flat_map(|row| row.iter().map(|v| -v)).collect();
+            Lti::new(
+                empty(0, 0),
+                empty(0, 14),
+                empty(4, 0),
+                Matrix::new(4, 14, d),
+                &names,
+                "forces",
+            )
+        };
+        match self {
+            Controller::Lti(l) => Ok((**l).clone()),
+            Controller::Skyhook { .. } | Controller::StateFeedback(_) => {
+                let k = self.state_gain(vehicle).expect("a state-feedback law");
+                forces(&k)
+            }
+            Controller::Passive | Controller::Pd(_) | Controller::Lmfc(_) => {
+                let laws = self.laws();
+                let n = if self.has_reference_model() { 3 } else { 0 };
+                let mut names = body;
+                if n > 0 {
+                    names.extend((0..3).map(|j| Measurement::Demand(j).name()));
+                    names.extend((0..3).map(|j| Measurement::DemandRate(j).name()));
+                }
+                let ny = names.len();
+                let (mut a, mut b) = (empty(n, n), empty(n, ny));
+                let (mut c, mut d) = (empty(3, n), empty(3, ny));
+                for (j, l) in laws.iter().enumerate() {
+                    // u = g (kp (yref - y) + kd (dyref - dy)) expanded with eq. 26-27.
+                    d.data[j * ny + 2 * j] = g[j] * l.kp * (l.kpm - 1.0);
+                    d.data[j * ny + 2 * j + 1] = g[j] * l.kd * (l.kpm - 1.0);
+                    if n > 0 {
+                        a.data[j * n + j] = l.am;
+                        b.data[j * ny + 6 + j] = l.bm;
+                        c.data[j * n + j] = g[j] * (l.kp * l.km + l.kd * l.km * l.am);
+                        d.data[j * ny + 6 + j] = g[j] * (l.kp * l.ku + l.kd * l.km * l.bm);
+                        d.data[j * ny + 9 + j] = g[j] * l.kd * l.ku;
+                    }
+                }
+                Lti::new(a, b, c, d, &names, "modes")
+            }
+        }
     }
 
     pub fn name(&self) -> &'static str {

@@ -330,7 +330,7 @@ impl<T: Real> Coeffs<T> {
     /// The value of measurement `m` (the body states `y`, `dy` as the controller sees them,
     /// noise included; accelerations are filled in after the forces, here 0).
     #[inline(always)]
-    fn measure(
+    pub fn measure(
         &self,
         m: Measurement,
         x: &[T; N_STATE],

@@ -149,6 +149,87 @@ pub fn force_input(vehicle: &Vehicle) -> Result<Vec<f64>> {
     Ok(out)
 }
 
+/// The closed loop seen as a plant for a further controller: the loop of
+/// [`state_space`] (ideal actuator) with four extra corner forces `u` (N) added to the
+/// actuator command, and the signals of `measurements` as outputs,
+/// `y = c x + d w + du u` (noise-free), so that a user's design on it can be run as an
+/// [`crate::controller::Lti`] that measures the same signals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlPlant {
+    pub ss: StateSpace,
+    /// n x 4: dx/du.
+    pub bu: Vec<f64>,
+    /// ny x n, ny x 14, ny x 4, row-major.
+    pub c: Vec<f64>,
+    pub d: Vec<f64>,
+    pub du: Vec<f64>,
+}
+
+/// [`ControlPlant`] of (vehicle, controller) with the measurement signals `measurements`.
+/// Every column is the kernel's own derivative or measurement at a unit state or input.
+pub fn control_plant(
+    vehicle: &Vehicle,
+    controller: &Controller,
+    measurements: &[crate::controller::Measurement],
+) -> Result<ControlPlant> {
+    use crate::controller::Measurement;
+    let ss = state_space(vehicle, controller)?;
+    let fu = force_input(vehicle)?;
+    let idx = active_states(controller, &Actuator::IDEAL);
+    let n = ss.n;
+    let lin = vehicle.linearised();
+    let p: Coeffs<f64> = Coeffs::from_lanes(|_| (&lin, controller));
+    let signal = |m: Measurement, x: &[f64; N_STATE], w: &Inputs<f64>| -> f64 {
+        match m {
+            Measurement::BodyAccel(j) => p.eval(x, w).0[1 + 2 * j],
+            _ => p.measure(m, x, w, &[x[0], x[2], x[4]], &[x[1], x[3], x[5]]),
+        }
+    };
+    let ny = measurements.len();
+    let (mut c, mut d, mut du) = (
+        vec![0.0; ny * n],
+        vec![0.0; ny * N_INPUT],
+        vec![0.0; ny * 4],
+    );
+    for (k, &m) in measurements.iter().enumerate() {
+        for (j, &sj) in idx.iter().enumerate() {
+            let mut x = [0.0; N_STATE];
+            x[sj] = 1.0;
+            c[k * n + j] = signal(m, &x, &Inputs::zero());
+        }
+        for j in 0..N_INPUT {
+            let mut w = [0.0; N_INPUT];
+            w[j] = 1.0;
+            d[k * N_INPUT + j] = signal(m, &[0.0; N_STATE], &inputs_from(&w));
+        }
+        if let Measurement::BodyAccel(j) = m {
+            for i in 0..4 {
+                du[k * 4 + i] = fu[(1 + 2 * j) * 4 + i];
+            }
+        }
+    }
+    // dx/du: the plant rows from the force input; a controller state moves with u only
+    // through an acceleration it measures.
+    let mut bu = vec![0.0; n * 4];
+    for r in 0..N_PLANT {
+        bu[r * 4..r * 4 + 4].copy_from_slice(&fu[r * 4..r * 4 + 4]);
+    }
+    if let Some(l) = controller.lti() {
+        let first = idx.iter().position(|&s| s == CTRL).unwrap_or(n);
+        for r in 0..l.order {
+            for (k, m) in l.measurements.iter().enumerate() {
+                if let Measurement::BodyAccel(j) = m {
+                    for i in 0..4 {
+                        bu[(first + r) * 4 + i] +=
+                            l.b[r * l.n_measurements() + k] * fu[(1 + 2 * j) * 4 + i];
+                    }
+                }
+            }
+        }
+    }
+    Ok(ControlPlant { ss, bu, c, d, du })
+}
+
 /// Closed-loop eigenvalues (re, im), rad/s.
 pub fn eigenvalues(vehicle: &Vehicle, controller: &Controller) -> Result<Vec<(f64, f64)>> {
     eigenvalues_with(vehicle, controller, &Actuator::IDEAL)

@@ -12,8 +12,8 @@ use std::sync::Arc;
 use damperx::actuator::Hardware;
 use damperx::controller::lti::{Lti, Matrix};
 use damperx::ensemble::{Batch, BatchRoad};
-use damperx::iso8608::{Coherence, Iso8608, RandomRoad, RoadClass, DEFAULT_ROAD_LENGTH};
 use damperx::linear;
+use damperx::road::iso8608::{Coherence, Iso8608, RandomRoad, RoadClass, DEFAULT_ROAD_LENGTH};
 use damperx::stationary::Start;
 use damperx::{simulate, AnyRoad, Controller, Lmfc, Pd, Reference, SineRoad, Timing, Vehicle};
 
