@@ -1,17 +1,40 @@
 """Type stubs of damperx's private native module (the thin PyO3 binding of the Rust engine).
 
-Inputs are plain dicts built by the public classes' ``_to_native()``; every engine error is
-raised as a ``damperx.errors`` exception.
+Specs are the TypedDicts below, built by the public classes (``_spec()``); a car, a
+controller and a fixed road become native handles (``Vehicle``, ``Controller``, ``Road``),
+validated once when the Python object is made and passed to every later call. Every engine
+error is raised as a ``damperx.errors`` exception. ``python -m mypy.stubtest damperx._native``
+checks these stubs against the module.
 """
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Literal, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
 
+F64 = npt.NDArray[np.float64]
+
+# The module's runtime names; the TypedDicts and aliases below exist only for type checkers
+# (listed in .ci/stubtest-allowlist).
+__all__ = [
+    "Vehicle", "Controller", "Road",
+    "road_grid", "check_actuator", "check_sensor_noise", "check_reference",
+    "simulate", "check_batch", "batch", "replay", "interpolation_gain",
+    "state_space", "eigenvalues", "force_input",
+    "comfort_labels", "metric_units", "comfort_reaction", "weighting_response",
+    "weighting_apply", "weighting_metrics", "comfort_of_accels",
+    "__version__", "STATE_NAMES", "DEFAULT_ROAD_LENGTH", "GRID_PER_WAVELENGTH",
+    "NONSTATIONARY_SHARE", "MIN_STEPS_PER_PERIOD", "DEFAULT_NOISE_BANDWIDTH",
+    "STABILITY_TOLERANCE", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS", "ISO8608_CLASSES",
+    "ISO8608_N0",
+]  # fmt: skip
+
 __version__: str
 STATE_NAMES: list[str]
+DEFAULT_ROAD_LENGTH: float
+GRID_PER_WAVELENGTH: float
+NONSTATIONARY_SHARE: float
 MIN_STEPS_PER_PERIOD: float
 DEFAULT_NOISE_BANDWIDTH: float
 STABILITY_TOLERANCE: float
@@ -20,38 +43,195 @@ DEFAULT_BUMP_STOP_STIFFNESS: float
 ISO8608_CLASSES: list[tuple[str, float]]
 ISO8608_N0: float
 
-Spec = dict[str, Any]
-F64 = npt.NDArray[np.float64]
+# ----- specs ----------------------------------------------------------------------------------
 
-def check_vehicle(vehicle: Spec) -> None: ...
-def static_wheel_load(vehicle: Spec) -> list[float]: ...
-def check_controller(controller: Spec) -> tuple[list[float], list[float]] | None: ...
-def check_road(road: Spec) -> None: ...
-def resample_profile(road: Spec, dx: float) -> tuple[F64, F64, F64]: ...
+class VehicleSpec(TypedDict):
+    """``dataclasses.asdict(damperx.Vehicle(...))``, SI units."""
+
+    ms: float
+    mu: float
+    ksf: float
+    ksr: float
+    kt: float
+    ixx: float
+    iyy: float
+    a: float
+    b: float
+    track: float
+    csf: float
+    csr: float
+    ct: float
+    tyre: str
+    travel_limit: float | None
+    bump_stop_stiffness: float
+
+class PassiveSpec(TypedDict):
+    kind: Literal["passive"]
+
+class PDSpec(TypedDict):
+    kind: Literal["pd"]
+    kp: float
+    kd: float
+
+class LMFCSpec(TypedDict):
+    kind: Literal["lmfc"]
+    kp: float
+    kd: float
+    am: float
+    bm: float
+    km: float
+
+class SkyhookSpec(TypedDict):
+    kind: Literal["skyhook"]
+    c_sky: float
+
+class StateFeedbackSpec(TypedDict):
+    kind: Literal["state_feedback"]
+    k: F64
+
+ControllerSpec = PassiveSpec | PDSpec | LMFCSpec | SkyhookSpec | StateFeedbackSpec
+
+class FlatSpec(TypedDict):
+    kind: Literal["flat"]
+
+class SineSpec(TypedDict):
+    kind: Literal["sine"]
+    amplitude: float
+    wavelength: float
+    phase_deg: float
+
+class BumpSpec(TypedDict):
+    kind: Literal["bump"]
+    height: float
+    ramp: float
+    top: float
+    start: float
+    left: bool
+    right: bool
+
+class ProfileSpec(TypedDict):
+    kind: Literal["profile"]
+    x: F64
+    left: F64
+    right: F64
+
+RoadSpec = FlatSpec | SineSpec | BumpSpec | ProfileSpec
+
+class ISO8608Spec(TypedDict):
+    """An ISO 8608 random road; ``track_width`` NaN when none is given."""
+
+    kind: Literal["iso8608"]
+    road_class: str
+    waviness: float
+    n_min: float
+    n_max: float
+    coherence: str
+    track_width: float
+    length: float
+
+class ActuatorSpec(TypedDict):
+    saturation: float | None
+    bandwidth: float | None
+    rate_limit: float | None
+
+class _SensorNoiseRequired(TypedDict):
+    std: list[float]
+    bandwidth: float
+
+class SensorNoiseSpec(_SensorNoiseRequired, total=False):
+    seed: int
+
+class HardwareSpec(TypedDict):
+    actuator: ActuatorSpec | None
+    sensor_noise: SensorNoiseSpec | None
+
+class _BatchRequired(TypedDict):
+    vehicles: list[Vehicle]
+    controllers: list[Controller]
+    speeds: list[float]
+    road: Road | ISO8608Spec
+    seed: int
+    n_roads: int
+    first_road: int
+    duration: float
+    dt: float
+    warmup: float
+    start: str
+    seat: tuple[float, float]
+    record: list[str]
+    decimate: int
+    lanes: int
+
+class BatchSpec(_BatchRequired, total=False):
+    hardware: HardwareSpec | None
+    resolved_start: str
+
+class NonStationary(TypedDict):
+    re: float
+    im: float
+    time_constant: float
+    frequency: float
+    share: float
+    reason: str
+    mode: str
+
+class _BatchNotesRequired(TypedDict):
+    start: str
+    nonstationary: NonStationary | None
+    distance: float
+
+class BatchNotes(_BatchNotesRequired, total=False):
+    road_length: float
+    grid_dx: float
+
+# ----- native handles -------------------------------------------------------------------------
+
+@final
+class Vehicle:
+    def __new__(cls, spec: VehicleSpec) -> Vehicle: ...
+    def static_wheel_load(self) -> list[float]: ...
+
+@final
+class Controller:
+    def __new__(cls, spec: ControllerSpec) -> Controller: ...
+    def lmfc_law(self) -> tuple[list[float], list[float]] | None: ...
+
+@final
+class Road:
+    def __new__(cls, spec: RoadSpec) -> Road: ...
+    def resample(self, dx: float) -> tuple[F64, F64, F64]: ...
+
+# ----- entry points ---------------------------------------------------------------------------
+
 def check_reference(t: F64, values: F64) -> None: ...
-def check_iso8608(road: Spec) -> None: ...
-def check_hardware(hardware: Spec) -> None: ...
-def check_batch(spec: Spec) -> None: ...
+def check_actuator(actuator: ActuatorSpec) -> None: ...
+def check_sensor_noise(sensor_noise: SensorNoiseSpec) -> None: ...
+def road_grid(road: ISO8608Spec) -> tuple[float, int]: ...
+def check_batch(spec: BatchSpec) -> BatchNotes: ...
 def simulate(
-    vehicle: Spec,
-    controller: Spec,
-    road: Spec,
+    vehicle: Vehicle,
+    controller: Controller,
+    road: Road,
     speed: float,
     duration: float,
     dt: float,
     reference: tuple[F64, F64] | None = None,
     initial_state: F64 | None = None,
-    hardware: Spec | None = None,
+    hardware: HardwareSpec | None = None,
+    start: str = "rest",
 ) -> dict[str, F64]: ...
-def state_space(vehicle: Spec, controller: Spec, hardware: Spec | None = None) -> dict[str, F64]: ...
+def state_space(
+    vehicle: Vehicle, controller: Controller, hardware: HardwareSpec | None = None
+) -> dict[str, F64]: ...
 def eigenvalues(
-    vehicle: Spec, controller: Spec, hardware: Spec | None = None
+    vehicle: Vehicle, controller: Controller, hardware: HardwareSpec | None = None
 ) -> list[tuple[float, float]]: ...
-def force_input(vehicle: Spec) -> F64: ...
+def force_input(vehicle: Vehicle) -> F64: ...
+def interpolation_gain(n: F64, dx: float) -> F64: ...
 def batch(
-    spec: Spec, threads: int | None = None, progress: Callable[[int], None] | None = None
+    spec: BatchSpec, threads: int | None = None, progress: Callable[[int], None] | None = None
 ) -> dict[str, Any]: ...
-def replay(spec: Spec, road: int) -> dict[str, Any]: ...
+def replay(spec: BatchSpec, road: int) -> dict[str, Any]: ...
 def comfort_labels() -> list[str]: ...
 def metric_units() -> list[tuple[str, str | None]]: ...
 def comfort_reaction(a_v: float) -> str: ...

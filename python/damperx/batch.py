@@ -235,7 +235,7 @@ def _batch_spec(
                     "cars with different track widths share one random road: give "
                     "ISO8608Road(track_width=...)",
                 )
-        road_native = road._to_native(cars[0].track)
+        road_native = road._spec(cars[0].track)
     else:
         road_native = road._to_native()
     if actuator is not None:

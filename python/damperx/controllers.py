@@ -8,21 +8,38 @@ from typing import Any
 import numpy as np
 
 from . import _native
+from .checks import NativeHandle
 from .errors import ParameterError, check_real
+
+#: The 14 plant states in MODEL.md's order, as the engine names them.
+STATE_NAMES: tuple[str, ...] = tuple(_native.STATE_NAMES)
 
 __all__ = ["Passive", "PD", "LMFC", "Skyhook", "StateFeedback", "lqr", "Reference", "Controller"]
 
 
+class _ControlLaw(NativeHandle):
+    """A control law: its spec (``_spec()``, the engine's ``{"kind": ..., gains}``) and the
+    engine's validated twin built from it."""
+
+    __slots__ = ()
+
+    def _spec(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def _build_native(self) -> Any:
+        return _native.Controller(self._spec())
+
+
 @dataclass(frozen=True)
-class Passive:
+class Passive(_ControlLaw):
     """No actuator force: the springs (and optional dampers) alone."""
 
-    def _to_native(self) -> dict[str, Any]:
+    def _spec(self) -> dict[str, Any]:
         return {"kind": "passive"}
 
 
 @dataclass(frozen=True)
-class PD:
+class PD(_ControlLaw):
     """PD regulation of heave, pitch and roll about zero, the paper's inner loop.
 
     ``u_mode = g_mode * (kp * (0 - y) + kd * (0 - dy))`` with ``g = (ms, Iyy, Ixx)``, the modal
@@ -42,14 +59,14 @@ class PD:
     def __post_init__(self) -> None:
         for name in ("kp", "kd"):
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
-        _native.check_controller(self._to_native())
+        self._to_native()
 
-    def _to_native(self) -> dict[str, Any]:
+    def _spec(self) -> dict[str, Any]:
         return {"kind": "pd", "kp": self.kp, "kd": self.kd}
 
 
 @dataclass(frozen=True)
-class LMFC:
+class LMFC(_ControlLaw):
     """Linear model-following control on top of the PD inner loop (paper section 3).
 
     Per body mode the reference model ``dxm = am*xm + bm*r`` is followed through
@@ -90,7 +107,7 @@ class LMFC:
     def __post_init__(self) -> None:
         for name in ("kp", "kd", "am", "bm", "km"):
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
-        derived = _native.check_controller(self._to_native())
+        derived = self._to_native().lmfc_law()
         assert derived is not None
         ku, kpm = derived[0][0], derived[1][0]
         for name, given, value in (("ku", self.ku, ku), ("kpm", self.kpm, kpm)):
@@ -104,7 +121,7 @@ class LMFC:
                 raise err
             object.__setattr__(self, name, float(value))
 
-    def _to_native(self) -> dict[str, Any]:
+    def _spec(self) -> dict[str, Any]:
         return {
             "kind": "lmfc",
             "kp": self.kp,
@@ -116,7 +133,7 @@ class LMFC:
 
 
 @dataclass(frozen=True)
-class Skyhook:
+class Skyhook(_ControlLaw):
     """Skyhook damping: each actuator pushes against the absolute vertical velocity of the body
     point above its corner, ``f_i = -c_sky * dzb_i``.
 
@@ -130,13 +147,13 @@ class Skyhook:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "c_sky", check_real("c_sky", self.c_sky))
-        _native.check_controller(self._to_native())
+        self._to_native()
 
-    def _to_native(self) -> dict[str, Any]:
+    def _spec(self) -> dict[str, Any]:
         return {"kind": "skyhook", "c_sky": self.c_sky}
 
 
-class StateFeedback:
+class StateFeedback(_ControlLaw):
     """Full-state feedback on the 14 plant states, ``f = -K x`` (forces fl fr rl rr, N).
 
     Parameters
@@ -153,9 +170,9 @@ class StateFeedback:
             raise err
         k.flags.writeable = False
         self.K = k
-        _native.check_controller(self._to_native())
+        self._to_native()
 
-    def _to_native(self) -> dict[str, Any]:
+    def _spec(self) -> dict[str, Any]:
         return {"kind": "state_feedback", "k": self.K}
 
     def __eq__(self, other: object) -> bool:
@@ -204,8 +221,6 @@ def lqr(car: Any, weights: dict[str, float] | None = None, r: float = 1e-4) -> S
     """
     from scipy.linalg import solve_continuous_are
 
-    from .run import STATE_NAMES
-
     r = check_real("r", r)
     if not (np.isfinite(r) and r > 0):
         err = ParameterError(f"r = {r} is invalid: expected a finite number > 0")
@@ -228,9 +243,7 @@ def lqr(car: Any, weights: dict[str, float] | None = None, r: float = 1e-4) -> S
             "wheel" if name.startswith("wheel") else name
         )
         q[i] = w.get(name, w[generic]) if name in w else w[generic]
-    from .run import Passive as _Passive  # noqa: F401
-
-    a = _native.state_space(car._to_native(), {"kind": "passive"})["A"]
+    a = _native.state_space(car._to_native(), Passive()._to_native())["A"]
     b = _native.force_input(car._to_native())
     p = solve_continuous_are(a, b, np.diag(q), r * np.eye(4))
     return StateFeedback(b.T @ p / r)

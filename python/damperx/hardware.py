@@ -40,9 +40,9 @@ class Actuator:
             v = getattr(self, name)
             if v is not None:
                 object.__setattr__(self, name, check_real(name, v))
-        _native.check_hardware(self._to_native())
+        _native.check_actuator(self._spec())
 
-    def _to_native(self) -> dict[str, Any]:
+    def _spec(self) -> dict[str, Any]:
         return {
             "saturation": self.saturation,
             "bandwidth": self.bandwidth,
@@ -93,13 +93,13 @@ class SensorNoise:
         for name in ("heave", "heave_rate", "pitch", "pitch_rate", "roll", "roll_rate",
                      "bandwidth"):  # fmt: skip
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
-        _native.check_hardware(self._to_native())
+        _native.check_sensor_noise(self._spec())
 
     def _std(self) -> list[float]:
         return [self.heave, self.heave_rate, self.pitch, self.pitch_rate, self.roll, self.roll_rate]
 
-    def _to_native(self) -> dict[str, Any]:
-        return {"noise": self._std(), "noise_bandwidth": self.bandwidth}
+    def _spec(self, seed: int = 0) -> dict[str, Any]:
+        return {"std": self._std(), "bandwidth": self.bandwidth, "seed": seed}
 
     def psd(self, f: Any) -> Any:
         """One-sided PSD ``G(f)`` of each channel at ``f`` Hz: array of shape ``(..., 6)`` in
@@ -115,14 +115,13 @@ class SensorNoise:
 def hardware_native(
     actuator: Actuator | None, noise: SensorNoise | None, noise_seed: int = 0
 ) -> dict[str, Any] | None:
-    """The binding's hardware dict, or None for the ideal case."""
+    """The binding's hardware spec, or None for the ideal case."""
     if actuator is None and noise is None:
         return None
-    d: dict[str, Any] = {} if actuator is None else actuator._to_native()
-    if noise is not None:
-        d.update(noise._to_native())
-        d["noise_seed"] = _seed(noise_seed)
-    return d
+    return {
+        "actuator": None if actuator is None else actuator._spec(),
+        "sensor_noise": None if noise is None else noise._spec(_seed(noise_seed)),
+    }
 
 
 def _seed(value: object) -> int:

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from . import _native
+from .checks import NativeHandle
 from .errors import ParameterError, check_real, param_error
 
 __all__ = [
@@ -17,16 +18,29 @@ __all__ = [
 ]  # fmt: skip
 
 
+class _FixedRoad(NativeHandle):
+    """A road the same for every run: its spec (``_spec()``, the engine's ``{"kind": ...}``)
+    and the engine's validated twin built from it."""
+
+    __slots__ = ()
+
+    def _spec(self) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def _build_native(self) -> Any:
+        return _native.Road(self._spec())
+
+
 @dataclass(frozen=True)
-class FlatRoad:
+class FlatRoad(_FixedRoad):
     """A perfectly flat road."""
 
-    def _to_native(self) -> dict[str, Any]:
+    def _spec(self) -> dict[str, Any]:
         return {"kind": "flat"}
 
 
 @dataclass(frozen=True)
-class SineRoad:
+class SineRoad(_FixedRoad):
     """Sinusoidal two-track road: ``left = A sin(2 pi x / wavelength)``,
     ``right = A sin(2 pi x / wavelength - phase)``.
 
@@ -47,9 +61,9 @@ class SineRoad:
     def __post_init__(self) -> None:
         for name in ("amplitude", "wavelength", "phase_deg"):
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
-        _native.check_road(self._to_native())
+        self._to_native()
 
-    def _to_native(self) -> dict[str, Any]:
+    def _spec(self) -> dict[str, Any]:
         return {
             "kind": "sine",
             "amplitude": self.amplitude,
@@ -59,7 +73,7 @@ class SineRoad:
 
 
 @dataclass(frozen=True)
-class BumpRoad:
+class BumpRoad(_FixedRoad):
     """Isolated trapezoidal bump (paper Fig. 4), metres.
 
     Rises linearly over ``ramp`` from ``start``, stays at ``height`` for ``top``, falls over
@@ -91,9 +105,9 @@ class BumpRoad:
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
         object.__setattr__(self, "left", bool(self.left))
         object.__setattr__(self, "right", bool(self.right))
-        _native.check_road(self._to_native())
+        self._to_native()
 
-    def _to_native(self) -> dict[str, Any]:
+    def _spec(self) -> dict[str, Any]:
         return {
             "kind": "bump",
             "height": self.height,
@@ -105,7 +119,7 @@ class BumpRoad:
         }
 
 
-class ProfileRoad:
+class ProfileRoad(_FixedRoad):
     """A measured two-track profile, linearly interpolated, zero outside its extent.
 
     Its shortest wavelength is twice its smallest sample spacing (the Nyquist wavelength of
@@ -135,7 +149,7 @@ class ProfileRoad:
             raise param_error("outside", f"outside = {outside!r} is invalid: expected one of "
                                          f"{_OUTSIDE}")  # fmt: skip
         self.outside = outside
-        _native.check_road(self._to_native())
+        self._to_native()
 
     @classmethod
     def from_crg(
@@ -187,7 +201,7 @@ class ProfileRoad:
         left, right = surface.tracks(offset + track / 2, offset - track / 2, missing)
         return cls(surface.u - surface.u[0], left, right, outside=outside)
 
-    def _to_native(self) -> dict[str, Any]:
+    def _spec(self) -> dict[str, Any]:
         return {"kind": "profile", "x": self.x, "left": self.left, "right": self.right}
 
     def resample(self, dx: float) -> ProfileRoad:
@@ -206,7 +220,7 @@ class ProfileRoad:
             With the same ``outside`` setting.
         """
         dx = check_real("dx", dx)
-        x, left, right = _native.resample_profile(self._to_native(), dx)
+        x, left, right = self._to_native().resample(dx)
         return ProfileRoad(x, left, right, outside=self.outside)
 
     def _check_extent(self, distance: float, stacklevel: int) -> None:
@@ -306,15 +320,17 @@ class ISO8608Road:
         if self.track_width is not None:
             object.__setattr__(self, "track_width", check_real("track_width", self.track_width))
         # the road's grid checks the spec and the length at once
-        _native.road_grid(self._to_native(1.59 if self.track_width is None else None))
+        _native.road_grid(self._spec(1.59 if self.track_width is None else None))
 
     @property
     def grid_dx(self) -> float:
         """Spacing of the grid the engine synthesises this road on, m (set by ``n_max`` and
         ``length`` alone)."""
-        return float(_native.road_grid(self._to_native(1.59))[0])
+        return float(_native.road_grid(self._spec(1.59))[0])
 
-    def _to_native(self, track: float | None = None) -> dict[str, Any]:
+    def _spec(self, track: float | None = None) -> dict[str, Any]:
+        """The engine's spec of this road for a car of track ``track`` (m): random roads stay
+        a spec, not a native handle, since the isotropic coherence takes the car's track."""
         width = self.track_width if self.track_width is not None else track
         return {
             "kind": "iso8608",

@@ -844,11 +844,11 @@ class Study:
             if _is_crg(pt["profile_file"]):  # the tracks depend on where the car drives
                 native.update(offset=pt["profile_offset"], track=pt["track"])
         elif pt["road_type"] == "iso8608":
-            native = road._to_native(track)
+            native = road._spec(track)
         else:
-            native = road._to_native()
+            native = road._spec()
         actuator, noise = self.hardware[p]
-        hw = (None if actuator is None else actuator._to_native(),
+        hw = (None if actuator is None else actuator._spec(),
               None if noise is None else dataclasses.asdict(noise))  # fmt: skip
         return (json.dumps(native, sort_keys=True), pt["duration"], pt["dt"], pt["warmup"],
                 pt["seat_x"], pt["seat_y"], json.dumps(hw))  # fmt: skip

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from . import _native
+from .checks import NativeHandle
 from .errors import check_real, param_error
 
 __all__ = ["Vehicle", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS"]
@@ -21,7 +22,7 @@ DEFAULT_BUMP_STOP_STIFFNESS: float = float(_native.DEFAULT_BUMP_STOP_STIFFNESS)
 
 
 @dataclass(frozen=True)
-class Vehicle:
+class Vehicle(NativeHandle):
     """Parameters of the 7-DOF full car, SI units; immutable (use :meth:`replace`).
 
     Parameters
@@ -92,7 +93,7 @@ class Vehicle:
                     raise param_error("tyre", f"tyre = {value!r} is invalid: expected {allowed}")
             elif not (f.name == "travel_limit" and value is None):
                 object.__setattr__(self, f.name, check_real(f.name, value))
-        _native.check_vehicle(self._to_native())
+        self._to_native()
 
     def replace(self, **changes: Any) -> Vehicle:
         """A copy with some fields changed (validated like a new vehicle)."""
@@ -111,7 +112,7 @@ class Vehicle:
         """Load each tyre carries at rest (fl, fr, rl, rr), N: the body's share from the moment
         balance about the CG plus the wheel's own weight, at the engine's g = 9.80665 m/s^2.
         The total tyre force is this plus the dynamic ``tire_force``."""
-        return tuple(_native.static_wheel_load(self._to_native()))  # type: ignore[return-value]
+        return tuple(self._to_native().static_wheel_load())  # type: ignore[return-value]
 
-    def _to_native(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+    def _build_native(self) -> Any:
+        return _native.Vehicle(dataclasses.asdict(self))  # type: ignore[arg-type]

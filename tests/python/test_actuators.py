@@ -35,6 +35,7 @@ from scipy.linalg import expm
 
 import damperx
 from damperx import _native
+from damperx.hardware import Actuator, hardware_native
 
 SPEED = 20.0
 BUMP = damperx.BumpRoad(height=0.05, ramp=0.5, top=1.0, start=2.0)
@@ -85,7 +86,8 @@ def test_lag_state_space_matches_model(damped_car, kind):
         law = np.random.default_rng(3).normal(scale=500.0, size=(4, 14))
         ctrl = damperx.StateFeedback(law)
     A_ref, B_ref = lagged_loop(damped_car, law, 4.0)
-    ss = _native.state_space(damped_car._to_native(), ctrl._to_native(), {"bandwidth": 4.0})
+    ss = _native.state_space(damped_car._to_native(), ctrl._to_native(),
+                            hardware_native(Actuator(bandwidth=4.0), None))
     assert ss["A"].shape == (18, 18)
     np.testing.assert_allclose(ss["A"], A_ref, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(ss["B"], B_ref, rtol=1e-12, atol=1e-9)

@@ -1,0 +1,149 @@
+//! Batches: `check_batch` (what a batch resolves to, before it runs), `batch` (every road,
+//! streamed metrics, GIL released) and `replay` (one road with every sample).
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+
+use damperx::{ensemble::BatchRoad, integrator::Divergence, iso8608 as iso, metrics, Error};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::{to_py_err, RaiseEngineError};
+use crate::simulate::traces_dict;
+use crate::specs::batch::BatchSpec;
+
+/// Validates a batch description without running it; returns what the caller should know
+/// before it runs: the start it resolves to, whether its statistics may hold a start-up
+/// transient (`nonstationary`: the slowest mode and its share, or None), the farthest distance
+/// a run drives and, for a random road, its length and grid spacing.
+#[pyfunction]
+pub fn check_batch<'py>(py: Python<'py>, spec: BatchSpec<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let b = spec.build()?;
+    b.validate().py_err()?;
+    let d = PyDict::new(py);
+    d.set_item("start", b.resolved_start())?;
+    match b.stationarity().py_err()? {
+        None => d.set_item("nonstationary", py.None())?,
+        Some(ns) => {
+            let n = PyDict::new(py);
+            n.set_item("re", ns.mode.re)?;
+            n.set_item("im", ns.mode.im)?;
+            n.set_item("time_constant", ns.mode.time_constant())?;
+            n.set_item("frequency", ns.mode.frequency())?;
+            n.set_item("share", ns.share)?;
+            n.set_item("reason", ns.reason)?;
+            n.set_item("mode", ns.name)?;
+            d.set_item("nonstationary", n)?;
+        }
+    }
+    d.set_item("distance", b.distance_driven().py_err()?)?;
+    if let BatchRoad::Iso8608(road) = &b.road {
+        d.set_item("road_length", road.length)?;
+        d.set_item("grid_dx", road.grid_dx())?;
+    }
+    Ok(d)
+}
+
+/// The road grid's PSD factor [`iso::interpolation_gain`] at wavenumbers `n` (cycle/m).
+#[pyfunction]
+pub fn interpolation_gain<'py>(
+    py: Python<'py>,
+    n: PyReadonlyArray1<'py, f64>,
+    dx: f64,
+) -> Bound<'py, PyArray1<f64>> {
+    let out: Vec<f64> = n
+        .as_array()
+        .iter()
+        .map(|&v| iso::interpolation_gain(v, dx))
+        .collect();
+    PyArray1::from_vec(py, out)
+}
+
+fn divergence_list(div: &[Option<Divergence>]) -> Vec<(usize, f64, String, f64)> {
+    div.iter()
+        .enumerate()
+        .filter_map(|(i, d)| d.as_ref().map(|d| (i, d.t, d.quantity.clone(), d.value)))
+        .collect()
+}
+
+/// Runs a batch with the GIL released. Every ~0.1 s the waiting thread takes the GIL back to
+/// report progress (`progress(done)`) and to let Ctrl-C cancel the run.
+#[pyfunction]
+#[pyo3(signature = (spec, threads=None, progress=None))]
+pub fn batch<'py>(
+    py: Python<'py>,
+    spec: BatchSpec<'py>,
+    threads: Option<usize>,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let b = spec.build()?;
+    b.validate().py_err()?;
+    let done = AtomicUsize::new(0);
+    let cancel = AtomicBool::new(false);
+    let progress = progress.map(|p| p.unbind());
+    let mut py_err: Option<PyErr> = None;
+    let result = py.detach(|| {
+        std::thread::scope(|s| {
+            let worker = s.spawn(|| damperx::ensemble::run_on_threads(&b, threads, &done, &cancel));
+            // Poll the worker often (short batches return at once), the interpreter every
+            // 100 ms (signals, progress).
+            let mut ticks = 0u32;
+            while !worker.is_finished() {
+                std::thread::sleep(Duration::from_millis(2));
+                ticks += 1;
+                if ticks % 50 != 0 {
+                    continue;
+                }
+                Python::attach(|py| {
+                    if let Err(e) = py.check_signals() {
+                        cancel.store(true, Ordering::Relaxed);
+                        py_err.get_or_insert(e);
+                    } else if let Some(cb) = &progress {
+                        if let Err(e) = cb.call1(py, (done.load(Ordering::Relaxed),)) {
+                            cancel.store(true, Ordering::Relaxed);
+                            py_err.get_or_insert(e);
+                        }
+                    }
+                });
+            }
+            worker.join().unwrap_or(Err(Error::Cancelled))
+        })
+    });
+    if let Some(e) = py_err {
+        return Err(e);
+    }
+    let out = result.map_err(|e| to_py_err(py, e))?;
+    let n = out.metrics.len();
+    let flat: Vec<f64> = out.metrics.iter().flatten().copied().collect();
+    let d = PyDict::new(py);
+    d.set_item(
+        "metrics",
+        PyArray1::from_vec(py, flat).reshape([n, metrics::N_METRICS])?,
+    )?;
+    d.set_item("names", metrics::metric_names())?;
+    d.set_item("diverged", divergence_list(&out.divergence))?;
+    if out.record_width > 0 {
+        let flat: Vec<f64> = out.traces.into_iter().flatten().collect();
+        d.set_item(
+            "traces",
+            PyArray1::from_vec(py, flat).reshape([n, out.n_record, out.record_width])?,
+        )?;
+    }
+    Ok(d)
+}
+
+/// Road `road` of a batch with every sample kept, and its metrics row.
+#[pyfunction]
+pub fn replay<'py>(
+    py: Python<'py>,
+    spec: BatchSpec<'py>,
+    road: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let b = spec.build()?;
+    let (tr, row, div) = py.detach(|| b.replay(road)).py_err()?;
+    let out = traces_dict(py, tr)?;
+    out.set_item("metrics", row.to_vec())?;
+    out.set_item("diverged", divergence_list(&[div]))?;
+    Ok(out)
+}

@@ -1,0 +1,71 @@
+//! The vehicle spec (the fields of `damperx.Vehicle`, SI units) and its native handle.
+
+use damperx::{metrics, vehicle::TyreModel, Vehicle};
+use pyo3::prelude::*;
+
+use crate::errors::RaiseEngineError;
+
+/// `damperx.Vehicle` as `dataclasses.asdict` gives it.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+pub struct VehicleSpec {
+    ms: f64,
+    mu: f64,
+    ksf: f64,
+    ksr: f64,
+    kt: f64,
+    ixx: f64,
+    iyy: f64,
+    a: f64,
+    b: f64,
+    track: f64,
+    csf: f64,
+    csr: f64,
+    ct: f64,
+    tyre: String,
+    travel_limit: Option<f64>,
+    bump_stop_stiffness: f64,
+}
+
+impl VehicleSpec {
+    fn build(self) -> PyResult<Vehicle> {
+        let v = Vehicle {
+            ms: self.ms,
+            mu: self.mu,
+            ksf: self.ksf,
+            ksr: self.ksr,
+            kt: self.kt,
+            ixx: self.ixx,
+            iyy: self.iyy,
+            a: self.a,
+            b: self.b,
+            track: self.track,
+            csf: self.csf,
+            csr: self.csr,
+            ct: self.ct,
+            tyre: TyreModel::from_name(&self.tyre).py_err()?,
+            travel_limit: self.travel_limit,
+            bump_stop_stiffness: self.bump_stop_stiffness,
+        };
+        v.validate().py_err()?;
+        Ok(v)
+    }
+}
+
+/// A validated vehicle: built once per `damperx.Vehicle`, passed to every call that needs it.
+#[pyclass(frozen, module = "damperx._native", name = "Vehicle")]
+pub struct NativeVehicle(pub Vehicle);
+
+#[pymethods]
+impl NativeVehicle {
+    #[new]
+    fn new(spec: VehicleSpec) -> PyResult<Self> {
+        spec.build().map(NativeVehicle)
+    }
+
+    /// Static wheel load per corner (fl, fr, rl, rr), N, at the engine's gravity: the load a
+    /// tyre carries at rest, which the total tyre force must keep positive.
+    fn static_wheel_load(&self) -> [f64; 4] {
+        self.0.static_wheel_load(metrics::G)
+    }
+}
