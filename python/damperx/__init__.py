@@ -10,6 +10,7 @@ from .batch import DEFAULT_SEAT, RECORDABLE, Batch, Traces, batch
 from .units import METRIC_UNITS, metric_unit
 from ._native import DEFAULT_NOISE_BANDWIDTH, MIN_STEPS_PER_PERIOD, STABILITY_TOLERANCE, __version__
 from .controllers import LMFC, PD, Passive, Reference, Skyhook, StateFeedback, lqr
+from .controllers import LTI_MAX_ORDER, LTI_MEASUREMENTS, LTIController
 from .hardware import Actuator, SensorNoise
 from .errors import (
     DamperxError,
@@ -39,6 +40,9 @@ __all__ = [
     "Skyhook",
     "StateFeedback",
     "lqr",
+    "LTIController",
+    "LTI_MEASUREMENTS",
+    "LTI_MAX_ORDER",
     "Actuator",
     "SensorNoise",
     "FlatRoad",

@@ -21,13 +21,13 @@ __all__ = [
     "Vehicle", "Controller", "Road",
     "road_grid", "check_actuator", "check_sensor_noise", "check_reference",
     "simulate", "check_batch", "batch", "replay", "interpolation_gain",
-    "state_space", "eigenvalues", "force_input",
+    "state_space", "eigenvalues", "force_input", "control_plant",
     "comfort_labels", "metric_units", "comfort_reaction", "weighting_response",
     "weighting_apply", "weighting_metrics", "comfort_of_accels",
     "__version__", "STATE_NAMES", "DEFAULT_ROAD_LENGTH", "GRID_PER_WAVELENGTH",
     "NONSTATIONARY_SHARE", "MIN_STEPS_PER_PERIOD", "DEFAULT_NOISE_BANDWIDTH",
     "STABILITY_TOLERANCE", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS", "ISO8608_CLASSES",
-    "ISO8608_N0",
+    "ISO8608_N0", "LTI_MEASUREMENTS", "LTI_MAX_ORDER",
 ]  # fmt: skip
 
 __version__: str
@@ -42,6 +42,8 @@ TYRE_MODELS: list[str]
 DEFAULT_BUMP_STOP_STIFFNESS: float
 ISO8608_CLASSES: list[tuple[str, float]]
 ISO8608_N0: float
+LTI_MEASUREMENTS: list[tuple[str, str]]
+LTI_MAX_ORDER: int
 
 # ----- specs ----------------------------------------------------------------------------------
 
@@ -89,7 +91,18 @@ class StateFeedbackSpec(TypedDict):
     kind: Literal["state_feedback"]
     k: F64
 
-ControllerSpec = PassiveSpec | PDSpec | LMFCSpec | SkyhookSpec | StateFeedbackSpec
+class LTISpec(TypedDict):
+    """``damperx.LTIController``: dxc = a xc + b y, u = c xc + d y."""
+
+    kind: Literal["lti"]
+    a: F64
+    b: F64
+    c: F64
+    d: F64
+    measurements: list[str]
+    outputs: Literal["forces", "modes"]
+
+ControllerSpec = PassiveSpec | PDSpec | LMFCSpec | SkyhookSpec | StateFeedbackSpec | LTISpec
 
 class FlatSpec(TypedDict):
     kind: Literal["flat"]
@@ -195,6 +208,9 @@ class Vehicle:
 class Controller:
     def __new__(cls, spec: ControllerSpec) -> Controller: ...
     def lmfc_law(self) -> tuple[list[float], list[float]] | None: ...
+    def to_lti(self, vehicle: Vehicle) -> LTISpec: ...
+    @property
+    def order(self) -> int: ...
 
 @final
 class Road:
@@ -227,6 +243,9 @@ def eigenvalues(
     vehicle: Vehicle, controller: Controller, hardware: HardwareSpec | None = None
 ) -> list[tuple[float, float]]: ...
 def force_input(vehicle: Vehicle) -> F64: ...
+def control_plant(
+    vehicle: Vehicle, controller: Controller, measurements: list[str]
+) -> dict[str, F64]: ...
 def interpolation_gain(n: F64, dx: float) -> F64: ...
 def batch(
     spec: BatchSpec, threads: int | None = None, progress: Callable[[int], None] | None = None

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from .controllers import LMFC, PD, Passive, Skyhook, StateFeedback
+from .controllers import LMFC, PD, LTIController, Passive, Skyhook, StateFeedback
 from .hardware import Actuator, SensorNoise, hardware_native
 import warnings
 
@@ -38,7 +38,7 @@ RECORDABLE = {
     "seat_accel": 1,
 }
 
-_CONTROLLERS = (Passive, PD, LMFC, Skyhook, StateFeedback)
+_CONTROLLERS = (Passive, PD, LMFC, Skyhook, StateFeedback, LTIController)
 _ROADS = (ISO8608Road, FlatRoad, SineRoad, BumpRoad, ProfileRoad)
 
 

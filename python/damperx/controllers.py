@@ -14,7 +14,10 @@ from .errors import ParameterError, check_real
 #: The 14 plant states in MODEL.md's order, as the engine names them.
 STATE_NAMES: tuple[str, ...] = tuple(_native.STATE_NAMES)
 
-__all__ = ["Passive", "PD", "LMFC", "Skyhook", "StateFeedback", "lqr", "Reference", "Controller"]
+__all__ = [
+    "Passive", "PD", "LMFC", "Skyhook", "StateFeedback", "lqr", "Reference", "Controller",
+    "LTIController", "LTI_MEASUREMENTS", "LTI_MAX_ORDER",
+]  # fmt: skip
 
 
 class _ControlLaw(NativeHandle):
@@ -249,7 +252,213 @@ def lqr(car: Any, weights: dict[str, float] | None = None, r: float = 1e-4) -> S
     return StateFeedback(b.T @ p / r)
 
 
-Controller = Passive | PD | LMFC | Skyhook | StateFeedback
+#: The signals an :class:`LTIController` can measure, with their SI units (engine facts).
+LTI_MEASUREMENTS: tuple[tuple[str, str], ...] = tuple(
+    (str(n), str(u)) for n, u in _native.LTI_MEASUREMENTS
+)
+#: Highest order (number of states) of an :class:`LTIController`.
+LTI_MAX_ORDER: int = int(_native.LTI_MAX_ORDER)
+
+
+def _matrix(name: str, value: Any, rows: int | None, cols: int | None) -> np.ndarray:
+    """A 2-D float array; an empty value of a zero dimension takes the shape it must have."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.size == 0 and rows is not None and cols is not None and 0 in (rows, cols):
+        arr = np.zeros((rows, cols))
+    if arr.ndim != 2:
+        err = ParameterError(f"{name} must be a 2-D array, got shape {arr.shape}")
+        err.parameter = name
+        raise err
+    arr = np.ascontiguousarray(arr)
+    arr.flags.writeable = False
+    return arr
+
+
+class LTIController(_ControlLaw):
+    """A user's linear controller: continuous-time dynamic output feedback
+
+    ``dxc/dt = A xc + B y``,  ``u = C xc + D y``,
+
+    run in the engine's SIMD kernel (``simulate``, ``batch``, ``compare``, sweeps) with its
+    states ``xc`` integrated by the same RK4 step as the car.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix, n = order (0 <= n <= :data:`LTI_MAX_ORDER`; 0 is a static gain).
+    B : array_like, shape (n, len(measurements))
+    C : array_like, shape (n_u, n)
+    D : array_like, shape (n_u, len(measurements))
+        ``n_u`` is 4 for ``outputs="forces"`` (fl fr rl rr, N, added to the actuator command)
+        or 3 for ``outputs="modes"`` (heave force N, pitch and roll moments N m, allocated to
+        the corners by the paper's pseudo-inverse, eq. 29).
+    measurements : sequence of str
+        What ``y`` holds, in order, from :data:`LTI_MEASUREMENTS`: ``heave pitch roll`` and
+        ``*_rate`` (with the sensor noise of ``hardware``, as every controller sees them);
+        ``*_accel`` (body accelerations; only with a zero column of ``D``, as ``u`` cannot
+        feed through the acceleration it causes); ``travel_fl`` ... and ``travel_rate_fl``
+        ... (suspension deflection ``zb - zu``, m, positive extending); ``wheel_fl`` ... and
+        ``wheel_fl_rate`` ...; ``tyre_deflection_fl`` ... (``zr - zu``, m, positive
+        compressed); the demand ``r_heave r_pitch r_roll`` and ``r_*_rate``; and
+        ``road_front_left``, ``road_front_right`` (+ ``_rate``): height (m) and vertical
+        velocity (m/s) of the road under the front wheels, which the rear wheels meet
+        ``L / v`` later (wheelbase preview, see :mod:`damperx.preview`).
+    outputs : "forces" or "modes"
+    name : str, optional
+        A label for tables and plots.
+
+    The states start at zero (``start="rest"``) or at the loop's stationary state
+    (``start="stationary"`` / ``"auto"`` on random and sine roads). A closed loop with a
+    growing mode is refused before any run (``UnstableDesignError``, parameter
+    ``"controller"``); bad matrices raise ``ParameterError`` naming ``A``, ``B``, ``C``,
+    ``D``, ``measurements`` or ``outputs``.
+    """
+
+    def __init__(
+        self,
+        A: Any,
+        B: Any,
+        C: Any,
+        D: Any,
+        measurements: Any = (),
+        outputs: str = "forces",
+        name: str | None = None,
+    ) -> None:
+        if isinstance(measurements, str):
+            measurements = [measurements]
+        meas = tuple(str(m) for m in measurements)
+        if not isinstance(outputs, str):
+            err = ParameterError(f'outputs must be "forces" or "modes", got {outputs!r}')
+            err.parameter = "outputs"
+            raise err
+        n_u = {"forces": 4, "modes": 3}.get(outputs)
+        a = _matrix("A", A, None, None)
+        n = a.shape[0]
+        self.A = a
+        self.B = _matrix("B", B, n, len(meas))
+        self.C = _matrix("C", C, n_u, n)
+        self.D = _matrix("D", D, n_u, len(meas))
+        self.measurements = meas
+        self.outputs = outputs
+        self.name = name
+        self._to_native()
+
+    @property
+    def order(self) -> int:
+        """Number of controller states."""
+        return int(self.A.shape[0])
+
+    def _spec(self) -> dict[str, Any]:
+        return {
+            "kind": "lti",
+            "a": self.A,
+            "b": self.B,
+            "c": self.C,
+            "d": self.D,
+            "measurements": list(self.measurements),
+            "outputs": self.outputs,
+        }
+
+    @classmethod
+    def from_controller(cls, car: Any, controller: Any, name: str | None = None) -> LTIController:
+        """A built-in controller written as an LTI law on ``car`` (the engine's conversion):
+        PD and LMFC as modal demands from the six body signals (LMFC's reference model as
+        three states fed by the demand), skyhook and state feedback as corner forces. Runs
+        the same as the original to rounding; the starting point for extending a design
+        (e.g. :func:`damperx.preview.rear_feedforward`)."""
+        if isinstance(controller, LTIController):
+            return controller
+        if not isinstance(controller, _ControlLaw):
+            err = ParameterError(
+                f"controller must be a damperx controller, got {type(controller).__name__}"
+            )
+            err.parameter = "controller"
+            raise err
+        d = controller._to_native().to_lti(car._to_native())
+        label = name if name is not None else type(controller).__name__
+        return cls(d["a"], d["b"], d["c"], d["d"], d["measurements"], d["outputs"], label)
+
+    @classmethod
+    def from_control(
+        cls,
+        sys: Any,
+        measurements: Any = None,
+        outputs: str = "forces",
+        name: str | None = None,
+    ) -> LTIController:
+        """A python-control ``StateSpace`` design as an LTI controller (continuous time).
+
+        ``sys`` maps the measurements (its inputs, in order) to ``u`` (its outputs: 4 forces
+        or 3 modal demands). ``measurements`` defaults to ``sys``'s input labels when they
+        are all measurement names (as :func:`damperx.linear.to_control` labels them).
+
+        Raises
+        ------
+        ImportError
+            When python-control is not installed (``pip install 'damperx[control]'``).
+        """
+        _require_control()
+        import control
+
+        if not isinstance(sys, control.StateSpace):
+            try:
+                sys = control.ss(sys)
+            except Exception as exc:  # noqa: BLE001 - any conversion failure is the user's input
+                err = ParameterError(f"sys must be a python-control system: {exc}")
+                err.parameter = "sys"
+                raise err from None
+        if not control.isctime(sys, strict=False) or (sys.dt not in (0, None)):
+            err = ParameterError(f"sys must be continuous-time, got dt = {sys.dt}")
+            err.parameter = "sys"
+            raise err
+        if measurements is None:
+            labels = list(getattr(sys, "input_labels", []))
+            known = {m for m, _ in LTI_MEASUREMENTS}
+            if not labels or any(lab not in known for lab in labels):
+                err = ParameterError(
+                    "measurements: sys's input labels are not measurement names; pass "
+                    "measurements=[...] (see damperx.LTI_MEASUREMENTS)"
+                )
+                err.parameter = "measurements"
+                raise err
+            measurements = labels
+        return cls(sys.A, sys.B, sys.C, sys.D, measurements, outputs, name)
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, LTIController)
+            and self.measurements == other.measurements
+            and self.outputs == other.outputs
+            and all(
+                np.array_equal(getattr(self, k), getattr(other, k)) for k in ("A", "B", "C", "D")
+            )
+        )
+
+    def __hash__(self) -> int:
+        return hash(
+            (self.measurements, self.outputs)
+            + tuple(getattr(self, k).tobytes() for k in ("A", "B", "C", "D"))
+        )
+
+    def __repr__(self) -> str:
+        label = f"{self.name!r}, " if self.name else ""
+        return (
+            f"LTIController({label}order={self.order}, outputs={self.outputs!r}, "
+            f"measurements={list(self.measurements)})"
+        )
+
+
+def _require_control() -> None:
+    """python-control, or an ImportError that names the extra."""
+    try:
+        import control  # noqa: F401
+    except ImportError as exc:
+        raise ImportError(
+            "this needs python-control: pip install 'damperx[control]' (or pip install control)"
+        ) from exc
+
+
+Controller = Passive | PD | LMFC | Skyhook | StateFeedback | LTIController
 
 
 class Reference:

@@ -8,7 +8,16 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from .controllers import LMFC, PD, Controller, Passive, Reference, Skyhook, StateFeedback
+from .controllers import (
+    LMFC,
+    PD,
+    Controller,
+    LTIController,
+    Passive,
+    Reference,
+    Skyhook,
+    StateFeedback,
+)
 from .hardware import Actuator, SensorNoise, hardware_native
 from .errors import DivergenceError, ModelValidityWarning, ParameterError, check_real, param_error
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
@@ -56,6 +65,8 @@ class Run:
         Dynamic tyre load, N (positive compression beyond static): the force the tyre exerts,
         so on a ``tyre="unilateral"`` car never below ``-vehicle.static_wheel_load`` (the
         wheel in the air). The total tyre force is ``static_wheel_load + tire_force``.
+    controller_states : ndarray, shape (n+1, order)
+        States of an :class:`~damperx.LTIController` (width 0 for the built-in controllers).
     """
 
     def __init__(self, data: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
@@ -72,6 +83,7 @@ class Run:
     body_accel: np.ndarray
     suspension_travel: np.ndarray
     tire_force: np.ndarray
+    controller_states: np.ndarray
 
     @property
     def heave(self) -> np.ndarray:
@@ -326,7 +338,7 @@ def simulate(
         the model's validity. The message names the worst corner's share of the run.
     """
     _expect("vehicle", vehicle, (Vehicle,))
-    _expect("controller", controller, (Passive, PD, LMFC, Skyhook, StateFeedback))
+    _expect("controller", controller, (Passive, PD, LMFC, Skyhook, StateFeedback, LTIController))
     if actuator is not None:
         _expect("actuator", actuator, (Actuator,))
     if sensor_noise is not None:

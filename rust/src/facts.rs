@@ -1,6 +1,7 @@
 //! Engine facts as module attributes of `damperx._native`: the constants, names and tables
 //! the Python package shows and checks against, so none of them is copied into Python.
 
+use damperx::controller::Measurement;
 use damperx::{
     actuator::SensorNoise,
     ensemble, linear, road,
@@ -32,5 +33,13 @@ pub fn add(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .collect::<Vec<_>>(),
     )?;
     m.add("ISO8608_N0", iso::N0)?;
+    m.add(
+        "LTI_MEASUREMENTS",
+        Measurement::all()
+            .iter()
+            .map(|x| (x.name(), x.unit()))
+            .collect::<Vec<_>>(),
+    )?;
+    m.add("LTI_MAX_ORDER", damperx::controller::lti::MAX_ORDER)?;
     Ok(())
 }

@@ -34,6 +34,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::state_space, m)?)?;
     m.add_function(wrap_pyfunction!(linear::eigenvalues, m)?)?;
     m.add_function(wrap_pyfunction!(linear::force_input, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::control_plant, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::comfort_labels, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::metric_units, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::comfort_reaction, m)?)?;

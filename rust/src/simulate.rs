@@ -84,5 +84,8 @@ pub fn traces_dict(py: Python<'_>, tr: damperx::Traces) -> PyResult<Bound<'_, Py
     put("body_accel", tr.body_accel, 3)?;
     put("suspension_travel", tr.suspension_travel, 4)?;
     put("tire_force", tr.tyre_load, 4)?;
+    let order = tr.controller_order;
+    let xc = PyArray1::from_vec(py, tr.controller_states);
+    out.set_item("controller_states", xc.reshape([n, order])?)?;
     Ok(out)
 }

@@ -55,7 +55,7 @@ impl BatchSpec<'_> {
             .py_err()?;
         Ok(Batch {
             vehicles: self.vehicles.iter().map(|v| v.get().0).collect(),
-            controllers: self.controllers.iter().map(|c| c.get().0).collect(),
+            controllers: self.controllers.iter().map(|c| c.get().0.clone()).collect(),
             speeds: self.speeds,
             road,
             seed: self.seed,

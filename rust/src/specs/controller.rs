@@ -1,12 +1,16 @@
 //! Controller specs (`{"kind": ..., gains}`, one shape per control law) and their native
 //! handle.
 
+use std::sync::Arc;
+
 use damperx::{
+    controller::lti::{Lti, Matrix},
     controller::{Controller, StateFeedback},
     Error, Lmfc, Pd,
 };
-use numpy::PyReadonlyArray2;
+use numpy::{PyArrayMethods, PyReadonlyArray2, ToPyArray};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 use crate::errors::{shape_error, RaiseEngineError};
 
@@ -46,6 +50,24 @@ struct StateFeedbackSpec<'py> {
     k: PyReadonlyArray2<'py, f64>,
 }
 
+/// A user's linear law `dxc = A xc + B y`, `u = C xc + D y` (see `damperx.LTIController`).
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct LtiSpec<'py> {
+    a: PyReadonlyArray2<'py, f64>,
+    b: PyReadonlyArray2<'py, f64>,
+    c: PyReadonlyArray2<'py, f64>,
+    d: PyReadonlyArray2<'py, f64>,
+    measurements: Vec<String>,
+    outputs: String,
+}
+
+fn matrix(m: &PyReadonlyArray2<'_, f64>) -> Matrix {
+    let v = m.as_array();
+    let (r, c) = (v.shape()[0], v.shape()[1]);
+    Matrix::new(r, c, v.iter().copied().collect())
+}
+
 fn controller_from(spec: &Bound<'_, PyAny>) -> PyResult<Controller> {
     let Kind { kind } = spec.extract()?;
     match kind.as_str() {
@@ -79,10 +101,17 @@ fn controller_from(spec: &Bound<'_, PyAny>) -> PyResult<Controller> {
                 .map(Controller::StateFeedback)
                 .py_err()
         }
+        "lti" => {
+            let s: LtiSpec = spec.extract()?;
+            let (a, b, c, d) = (matrix(&s.a), matrix(&s.b), matrix(&s.c), matrix(&s.d));
+            Lti::new(a, b, c, d, &s.measurements, &s.outputs)
+                .map(|l| Controller::Lti(Arc::new(l)))
+                .py_err()
+        }
         other => Err(Error::invalid(
             "controller",
             other,
-            "passive, pd, lmfc, skyhook or state_feedback",
+            "passive, pd, lmfc, skyhook, state_feedback or lti",
         ))
         .py_err(),
     }
@@ -110,4 +139,36 @@ impl NativeController {
             _ => None,
         }
     }
+
+    /// This law as a linear output-feedback law on `vehicle` (`Controller::to_lti`): a spec
+    /// dict of kind "lti" (A, B, C, D, measurements, outputs).
+    fn to_lti<'py>(
+        &self,
+        py: Python<'py>,
+        vehicle: &Bound<'py, super::vehicle::NativeVehicle>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let l = self.0.to_lti(&vehicle.get().0).py_err()?;
+        lti_dict(py, &l)
+    }
+
+    /// Order of the law's own states (an LTI law's; 0 for the built-in laws).
+    #[getter]
+    fn order(&self) -> usize {
+        self.0.order()
+    }
+}
+
+/// The spec dict of an LTI law.
+pub fn lti_dict<'py>(py: Python<'py>, l: &Lti) -> PyResult<Bound<'py, PyDict>> {
+    let (n, ny, nu) = (l.order, l.n_measurements(), l.outputs.len());
+    let out = PyDict::new(py);
+    out.set_item("kind", "lti")?;
+    out.set_item("a", l.a.to_pyarray(py).reshape([n, n])?)?;
+    out.set_item("b", l.b.to_pyarray(py).reshape([n, ny])?)?;
+    out.set_item("c", l.c.to_pyarray(py).reshape([nu, n])?)?;
+    out.set_item("d", l.d.to_pyarray(py).reshape([nu, ny])?)?;
+    let names: Vec<String> = l.measurements.iter().map(|m| m.name()).collect();
+    out.set_item("measurements", names)?;
+    out.set_item("outputs", l.outputs.name())?;
+    Ok(out)
 }
