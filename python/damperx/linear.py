@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from .controllers import LMFC, PD, Controller, Passive
+from .controllers import LMFC, LTI_MEASUREMENTS, PD, Controller, LTIController, Passive
+from .controllers import _require_control
 from .errors import check_real
 from .errors import param_error as _param_error
 from .roads import ISO8608Road
@@ -39,6 +40,8 @@ __all__ = [
     "road_gd_n0",
     "WEAK_DAMPING",
     "plot_frequency_response",
+    "to_control",
+    "wheelbase_delay",
 ]
 
 INPUT_NAMES = (
@@ -98,7 +101,8 @@ def _positive(name: str, value: Any) -> float:
 def state_space(vehicle: Vehicle, controller: Controller) -> dict[str, np.ndarray]:
     """Closed-loop ``dx = A x + B w`` and actuator forces ``f = C_force x + D_force w``.
 
-    ``x`` is the 14-state plant of MODEL.md (plus the 3 LMFC reference-model states for LMFC);
+    ``x`` is the 14-state plant of MODEL.md (plus the 3 LMFC reference-model states for LMFC,
+    or the states of an :class:`~damperx.LTIController`, after the plant);
     ``w`` is given by :data:`INPUT_NAMES`: road heights (m), road vertical velocities (m/s),
     the demand and its rate.
 
@@ -792,3 +796,137 @@ def plot_frequency_response(
     axes[0, 0].legend()
     fig.suptitle(f"{excitation if isinstance(excitation, str) else 'two-track'} road, {speed:g} m/s")
     return fig
+
+
+# --------------------------------------------------------------------------------------------
+# python-control
+# --------------------------------------------------------------------------------------------
+
+#: Input names of :func:`to_control`'s plant: the extra corner forces, then the road inputs.
+CONTROL_INPUT_NAMES = tuple(f"force_{c}" for c in _CORNERS) + INPUT_NAMES[:8]
+
+
+def _state_labels(controller: Any, n: int) -> list[str]:
+    names = list(_native.STATE_NAMES)
+    if isinstance(controller, LMFC):
+        names += [f"xm_{m}" for m in ("heave", "pitch", "roll")]
+    names += [f"xc{k}" for k in range(n - len(names))]
+    return names
+
+
+def to_control(
+    car: Vehicle,
+    controller: Controller | None = None,
+    measurements: Sequence[str] | None = None,
+    seat: tuple[float, float] = (0.2, 0.37),
+) -> Any:
+    """damperx's exact linear model as a python-control ``StateSpace``, for designing with
+    python-control's tools (``lqr``, ``lqe``, ``h2syn``, ``hinfsyn``) on the engine's model.
+
+    The system is the car closed by ``controller`` (open loop when None: the passive car)
+    with four extra corner forces as inputs, so a design on it adds to ``controller``.
+
+    Inputs (:data:`CONTROL_INPUT_NAMES`): ``force_fl .. force_rr`` (N, added to the actuator
+    command; positive pushes the body up) and the road inputs ``zr_fl .. zr_rr`` (m) and
+    ``dzr_fl .. dzr_rr`` (m/s) under each corner, independent here: the rear corners see the
+    front road ``L / v`` later, a delay returned separately by :func:`wheelbase_delay` (as a
+    number or a Pade approximation to put in front of the road inputs).
+
+    Outputs: the ``measurements`` (names of :data:`damperx.LTI_MEASUREMENTS`, all by default;
+    noise-free), then those of :data:`OUTPUT_NAMES` not already among them (the metrics'
+    signals: body motion and accelerations, ``seat_accel``, ``travel_*``, ``tire_load_*``,
+    actuator ``force_*``). A design that reads outputs named as measurements can be brought
+    back with :meth:`damperx.LTIController.from_control` and run in the engine. The actuator
+    is ideal (an actuator lag is not part of the exported model).
+
+    States: the 14 plant states (``damperx.STATE_NAMES``), then LMFC's ``xm_*`` or an LTI
+    controller's ``xc0 ..``.
+
+    Raises
+    ------
+    ImportError
+        When python-control is not installed (``pip install 'damperx[control]'``).
+    """
+    _require_control()
+    import control
+
+    ctrl = Passive() if controller is None else controller
+    _check_pair(car, ctrl)
+    known = [m for m, _ in LTI_MEASUREMENTS]
+    if measurements is None:
+        meas = known
+    else:
+        meas = [measurements] if isinstance(measurements, str) else list(measurements)
+    p = _native.control_plant(car._to_native(), ctrl._to_native(), [str(m) for m in meas])
+    out = _outputs(car, ctrl, seat)
+    A = np.asarray(p["A"], float)
+    n = A.shape[0]
+    Bu, Bw = np.asarray(p["Bu"], float), np.asarray(p["B"], float)[:, :8]
+    B = np.hstack([Bu, Bw])
+    rows_c, rows_d, names = [np.asarray(p["C"])], [np.hstack([p["Du"], p["D"][:, :8]])], list(meas)
+    # The metric signals: u moves the accelerations through dx/du (rows 1, 3, 5 of Bu) and
+    # is part of the actuator force itself.
+    extra = [k for k, name in enumerate(out.names) if name not in names]
+    du = np.zeros((len(out.names), 4))
+    for row, state in ((3, 1), (4, 3), (5, 5)):
+        du[row] = Bu[state]
+    sx, sy = check_real("seat x", seat[0]), check_real("seat y", seat[1])
+    du[6] = Bu[1] - sx * Bu[3] + sy * Bu[5]
+    du[15:19] = np.eye(4)
+    rows_c.append(out.C[extra])
+    rows_d.append(np.hstack([du[extra], out.D[extra][:, :8]]))
+    names += [out.names[k] for k in extra]
+    C, D = np.vstack(rows_c), np.vstack(rows_d)
+    return control.ss(
+        A, B, C, D,
+        inputs=list(CONTROL_INPUT_NAMES), outputs=names, states=_state_labels(ctrl, n),
+        name=f"damperx_car_{type(ctrl).__name__}",
+    )  # fmt: skip
+
+
+def wheelbase_delay(car: Vehicle, speed: float, pade_order: int | None = None) -> Any:
+    """The time by which the rear wheels follow the front ones, ``tau = L / v`` (s), or, with
+    ``pade_order``, the road-input map with that delay as a Pade approximation.
+
+    With ``pade_order = N``: a python-control ``StateSpace`` from the two tracks under the
+    front axle (inputs ``road_front_left``, ``road_front_right`` and their ``_rate``) to the
+    eight corner road inputs of :func:`to_control` (outputs ``zr_fl .. dzr_rr``): the front
+    corners get the tracks directly, the rear ones through the order-N Pade approximant of
+    ``exp(-s tau)`` (heights and rates alike, so no derivative of it is needed). Its phase
+    error stays below ~1e-3 rad up to ``omega tau ~ N``. ``control.series`` it in front
+    of the plant's road inputs to design with the delay.
+
+    Raises
+    ------
+    ImportError
+        With ``pade_order`` when python-control is not installed.
+    """
+    v = _positive("speed", speed)
+    tau = car.wheelbase / v
+    if pade_order is None:
+        return tau
+    order = int(pade_order)
+    if order != pade_order or order < 1:
+        raise _param_error("pade_order", f"pade_order = {pade_order!r}: expected an integer >= 1")
+    _require_control()
+    import control
+
+    num, den = control.pade(tau, order)
+    delay = control.ss(control.tf(num, den))
+    # One delay per track channel (left, right, left rate, right rate).
+    blocks = control.append(*([delay] * 4))
+    A = blocks.A
+    B = blocks.B
+    C = np.zeros((8, A.shape[0]))
+    D = np.zeros((8, 4))
+    # outputs zr_fl zr_fr zr_rl zr_rr dzr_fl dzr_fr dzr_rl dzr_rr
+    D[0, 0] = D[1, 1] = D[4, 2] = D[5, 3] = 1.0
+    for out_row, ch in ((2, 0), (3, 1), (6, 2), (7, 3)):
+        C[out_row] = blocks.C[ch]
+        D[out_row] = blocks.D[ch]
+    return control.ss(
+        A, B, C, D,
+        inputs=["road_front_left", "road_front_right", "road_front_left_rate",
+                "road_front_right_rate"],
+        outputs=list(INPUT_NAMES[:8]), name=f"wheelbase_delay_pade{order}",
+    )  # fmt: skip
