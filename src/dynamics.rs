@@ -110,9 +110,10 @@ impl<T: Real> LtiLanes<T> {
         let entry = |f: &dyn Fn(&Lti) -> f64| {
             T::from_fn(|lane| laws.get(lane).copied().flatten().map_or(0.0, f))
         };
+        // Column-major: the kernel adds one column at a time into independent accumulators.
         let mut a = Vec::with_capacity(order * order);
-        for i in 0..order {
-            for j in 0..order {
+        for j in 0..order {
+            for i in 0..order {
                 a.push(entry(&|l| {
                     if i < l.order && j < l.order {
                         l.a[i * l.order + j]
@@ -123,8 +124,8 @@ impl<T: Real> LtiLanes<T> {
             }
         }
         let mut b = Vec::with_capacity(order * ny);
-        for i in 0..order {
-            for m in &meas {
+        for m in &meas {
+            for i in 0..order {
                 b.push(entry(&|l| match col(l, m) {
                     Some(k) if i < l.order => l.b[i * l.n_measurements() + k],
                     _ => 0.0,
@@ -133,8 +134,8 @@ impl<T: Real> LtiLanes<T> {
         }
         let out = |kind: LtiOutputs, rows: usize| {
             let mut c = Vec::with_capacity(rows * order);
-            for r in 0..rows {
-                for j in 0..order {
+            for j in 0..order {
+                for r in 0..rows {
                     c.push(entry(&|l| {
                         if l.outputs == kind && j < l.order {
                             l.c[r * l.order + j]
@@ -145,8 +146,8 @@ impl<T: Real> LtiLanes<T> {
                 }
             }
             let mut d = Vec::with_capacity(rows * n_direct);
-            for r in 0..rows {
-                for m in &meas[..n_direct] {
+            for m in &meas[..n_direct] {
+                for r in 0..rows {
                     d.push(entry(&|l| match col(l, m) {
                         Some(k) if l.outputs == kind => l.d[r * l.n_measurements() + k],
                         _ => 0.0,
@@ -178,17 +179,35 @@ impl<T: Real> LtiLanes<T> {
         }
     }
 
-    /// `sum_k c[r][k] xc[k] + sum_m d[r][m] y[m]` for one output row.
+    /// `C xc + D y` for `R` outputs, from column-major `c` (R x order) and `d` (R x n_direct).
     #[inline(always)]
-    fn output_row(&self, c: &[T], d: &[T], r: usize, xc: &[T], y: &[T]) -> T {
-        let mut acc = T::splat(0.0);
-        for (ck, xk) in c[r * self.order..(r + 1) * self.order].iter().zip(xc) {
-            acc = acc + *ck * *xk;
+    fn output<const R: usize>(&self, c: &[T], d: &[T], xc: &[T], y: &[T]) -> [T; R] {
+        let mut acc = [T::splat(0.0); R];
+        for (cj, xj) in c.chunks_exact(R).zip(xc) {
+            for r in 0..R {
+                acc[r] = acc[r] + cj[r] * *xj;
+            }
         }
-        for (dm, ym) in d[r * self.n_direct..(r + 1) * self.n_direct].iter().zip(y) {
-            acc = acc + *dm * *ym;
+        for (dk, yk) in d.chunks_exact(R).zip(y) {
+            for r in 0..R {
+                acc[r] = acc[r] + dk[r] * *yk;
+            }
         }
         acc
+    }
+
+    /// `out += M v` for column-major `m` (out.len() rows, one column per entry of `v`).
+    #[inline(always)]
+    fn add_columns(out: &mut [T], m: &[T], v: &[T]) {
+        let n = out.len();
+        if n == 0 {
+            return;
+        }
+        for (mj, vj) in m.chunks_exact(n).zip(v) {
+            for (o, a) in out.iter_mut().zip(mj) {
+                *o = *o + *a * *vj;
+            }
+        }
     }
 }
 
@@ -491,26 +510,19 @@ impl<T: Real> Coeffs<T> {
             let xc = &x[CTRL..CTRL + l.order];
             let yd = &ym[..l.n_direct];
             if l.has_mode {
+                let um = l.output::<3>(&l.c_mode, &l.d_mode, xc, yd);
                 for j in 0..3 {
-                    u[j] = u[j] + l.output_row(&l.c_mode, &l.d_mode, j, xc, yd);
+                    u[j] = u[j] + um[j];
                 }
             }
             if l.has_force {
-                for i in 0..4 {
-                    lti_force[i] = l.output_row(&l.c_force, &l.d_force, i, xc, yd);
-                }
+                lti_force = l.output::<4>(&l.c_force, &l.d_force, xc, yd);
             }
-            let ny = l.meas.len();
-            for i in 0..l.order {
-                let mut acc = zero;
-                for (aij, xj) in l.a[i * l.order..(i + 1) * l.order].iter().zip(xc) {
-                    acc = acc + *aij * *xj;
-                }
-                for (bij, yj) in l.b[i * ny..i * ny + l.n_direct].iter().zip(yd) {
-                    acc = acc + *bij * *yj;
-                }
-                dx[CTRL + i] = acc;
-            }
+            let n = l.order;
+            let dxc = &mut dx[CTRL..CTRL + n];
+            dxc.fill(zero);
+            LtiLanes::add_columns(dxc, &l.a, xc);
+            LtiLanes::add_columns(dxc, &l.b[..n * l.n_direct], yd);
         }
         let (mut sum_f, mut sum_lf, mut sum_sf) = (zero, zero, zero);
         for i in 0..4 {
@@ -583,15 +595,13 @@ impl<T: Real> Coeffs<T> {
         // Accelerations are known only now; they drive the controller states alone (D has
         // zero columns for them).
         if let Some(l) = self.lti.as_ref().filter(|l| l.n_direct < l.meas.len()) {
-            let ny = l.meas.len();
-            for i in 0..l.order {
-                let mut acc = dx[CTRL + i];
-                for k in l.n_direct..ny {
-                    if let Measurement::BodyAccel(j) = l.meas[k] {
-                        acc = acc + l.b[i * ny + k] * dx[1 + 2 * j];
-                    }
+            let n = l.order;
+            for k in l.n_direct..l.meas.len() {
+                if let Measurement::BodyAccel(j) = l.meas[k] {
+                    let acc = [dx[1 + 2 * j]];
+                    let dxc = &mut dx[CTRL..CTRL + n];
+                    LtiLanes::add_columns(dxc, &l.b[k * n..(k + 1) * n], &acc);
                 }
-                dx[CTRL + i] = acc;
             }
         }
     }
