@@ -72,6 +72,10 @@ impl<T: Real> Inputs<T> {
 #[derive(Debug, Clone)]
 struct LtiLanes<T> {
     order: usize,
+    /// The order rounded up to 4, 8, 16 or 24: the matrices are padded with zeros to it, so
+    /// the kernel's loops have a compile-time length and keep their accumulators in
+    /// registers (a zero entry times a zero padding state adds an exact 0).
+    stride: usize,
     meas: Vec<Measurement>,
     /// Measurements before this index are free of the forces; the rest are accelerations.
     n_direct: usize,
@@ -104,6 +108,13 @@ impl<T: Real> LtiLanes<T> {
         meas.sort_by_key(|m| m.is_acceleration());
         let n_direct = meas.iter().filter(|m| !m.is_acceleration()).count();
         let order = laws.iter().flatten().map(|l| l.order).max().unwrap_or(0);
+        let stride = match order {
+            0 => 0,
+            1..=4 => 4,
+            5..=8 => 8,
+            9..=16 => 16,
+            _ => N_CTRL,
+        };
         let ny = meas.len();
         // Column of lane l's own measurement k in the union, per lane.
         let col = |l: &Lti, m: &Measurement| l.measurements.iter().position(|x| x == m);
@@ -111,9 +122,9 @@ impl<T: Real> LtiLanes<T> {
             T::from_fn(|lane| laws.get(lane).copied().flatten().map_or(0.0, f))
         };
         // Column-major: the kernel adds one column at a time into independent accumulators.
-        let mut a = Vec::with_capacity(order * order);
-        for j in 0..order {
-            for i in 0..order {
+        let mut a = Vec::with_capacity(stride * stride);
+        for j in 0..stride {
+            for i in 0..stride {
                 a.push(entry(&|l| {
                     if i < l.order && j < l.order {
                         l.a[i * l.order + j]
@@ -123,9 +134,9 @@ impl<T: Real> LtiLanes<T> {
                 }));
             }
         }
-        let mut b = Vec::with_capacity(order * ny);
+        let mut b = Vec::with_capacity(stride * ny);
         for m in &meas {
-            for i in 0..order {
+            for i in 0..stride {
                 b.push(entry(&|l| match col(l, m) {
                     Some(k) if i < l.order => l.b[i * l.n_measurements() + k],
                     _ => 0.0,
@@ -133,8 +144,8 @@ impl<T: Real> LtiLanes<T> {
             }
         }
         let out = |kind: LtiOutputs, rows: usize| {
-            let mut c = Vec::with_capacity(rows * order);
-            for j in 0..order {
+            let mut c = Vec::with_capacity(rows * stride);
+            for j in 0..stride {
                 for r in 0..rows {
                     c.push(entry(&|l| {
                         if l.outputs == kind && j < l.order {
@@ -160,6 +171,7 @@ impl<T: Real> LtiLanes<T> {
         let (c_mode, d_mode) = out(LtiOutputs::Modes, 3);
         LtiLanes {
             order,
+            stride,
             meas,
             n_direct,
             a,
@@ -194,6 +206,47 @@ impl<T: Real> LtiLanes<T> {
             }
         }
         acc
+    }
+
+    /// `dxc = A xc + B y` (the direct measurements) for a padded order `N`, into `dx`.
+    #[inline(always)]
+    fn states<const N: usize>(&self, xc: &[T; N], y: &[T], dx: &mut [T; N_STATE]) {
+        if N == 0 {
+            return; // a static gain: no states (and no zero-length chunks)
+        }
+        let mut acc = [T::splat(0.0); N];
+        for (aj, xj) in self.a.chunks_exact(N).zip(xc) {
+            for i in 0..N {
+                acc[i] = acc[i] + aj[i] * *xj;
+            }
+        }
+        for (bk, yk) in self.b.chunks_exact(N).zip(y) {
+            for i in 0..N {
+                acc[i] = acc[i] + bk[i] * *yk;
+            }
+        }
+        dx[CTRL..CTRL + self.order].copy_from_slice(&acc[..self.order]);
+    }
+
+    /// The law's outputs and state derivative for a padded order `N`.
+    #[inline(always)]
+    fn eval<const N: usize>(
+        &self,
+        x: &[T; N_STATE],
+        y: &[T],
+        dx: &mut [T; N_STATE],
+        modes: &mut [T; 3],
+        forces: &mut [T; 4],
+    ) {
+        // States past the law's order are never integrated: exactly 0.
+        let xc: [T; N] = std::array::from_fn(|i| x[CTRL + i]);
+        if self.has_mode {
+            *modes = self.output::<3>(&self.c_mode, &self.d_mode, &xc, y);
+        }
+        if self.has_force {
+            *forces = self.output::<4>(&self.c_force, &self.d_force, &xc, y);
+        }
+        self.states::<N>(&xc, y, dx);
     }
 
     /// `out += M v` for column-major `m` (out.len() rows, one column per entry of `v`).
@@ -507,22 +560,20 @@ impl<T: Real> Coeffs<T> {
             for (k, m) in l.meas[..l.n_direct].iter().enumerate() {
                 ym[k] = self.measure(*m, x, w, &y, &dy);
             }
-            let xc = &x[CTRL..CTRL + l.order];
             let yd = &ym[..l.n_direct];
+            let mut um = [zero; 3];
+            match l.stride {
+                0 => l.eval::<0>(x, yd, dx, &mut um, &mut lti_force),
+                4 => l.eval::<4>(x, yd, dx, &mut um, &mut lti_force),
+                8 => l.eval::<8>(x, yd, dx, &mut um, &mut lti_force),
+                16 => l.eval::<16>(x, yd, dx, &mut um, &mut lti_force),
+                _ => l.eval::<N_CTRL>(x, yd, dx, &mut um, &mut lti_force),
+            }
             if l.has_mode {
-                let um = l.output::<3>(&l.c_mode, &l.d_mode, xc, yd);
                 for j in 0..3 {
                     u[j] = u[j] + um[j];
                 }
             }
-            if l.has_force {
-                lti_force = l.output::<4>(&l.c_force, &l.d_force, xc, yd);
-            }
-            let n = l.order;
-            let dxc = &mut dx[CTRL..CTRL + n];
-            dxc.fill(zero);
-            LtiLanes::add_columns(dxc, &l.a, xc);
-            LtiLanes::add_columns(dxc, &l.b[..n * l.n_direct], yd);
         }
         let (mut sum_f, mut sum_lf, mut sum_sf) = (zero, zero, zero);
         for i in 0..4 {
@@ -595,12 +646,12 @@ impl<T: Real> Coeffs<T> {
         // Accelerations are known only now; they drive the controller states alone (D has
         // zero columns for them).
         if let Some(l) = self.lti.as_ref().filter(|l| l.n_direct < l.meas.len()) {
-            let n = l.order;
+            let (n, stride) = (l.order, l.stride);
             for k in l.n_direct..l.meas.len() {
                 if let Measurement::BodyAccel(j) = l.meas[k] {
                     let acc = [dx[1 + 2 * j]];
                     let dxc = &mut dx[CTRL..CTRL + n];
-                    LtiLanes::add_columns(dxc, &l.b[k * n..(k + 1) * n], &acc);
+                    LtiLanes::add_columns(dxc, &l.b[k * stride..k * stride + n], &acc);
                 }
             }
         }
