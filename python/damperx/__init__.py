@@ -5,6 +5,7 @@ RK4 in a Rust engine, with passive, PD and LMFC-PD control over two-track roads.
 """
 
 from . import crg, iso2631, labelled, linear, plot, roads, roughness, seeding, units
+from . import preview
 from .compare import Comparison, compare
 from .batch import DEFAULT_SEAT, RECORDABLE, Batch, Traces, batch
 from .units import METRIC_UNITS, metric_unit

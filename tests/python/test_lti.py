@@ -349,3 +349,68 @@ def test_from_control_round_trip_and_labels():
             control.ss([[0.5]], [[1.0]], [[1.0]] * 4, [[0.0]] * 4, dt=0.01), ["heave"]
         )
     assert e.value.parameter == "sys"
+
+
+# ----- wheelbase preview ----------------------------------------------------------------------
+
+
+def test_rear_feedforward_is_the_delayed_inverse():
+    """The added path from road_front_left to the rl force, evaluated from the controller's
+    matrices, against the formula of damperx.preview written out here:
+    -k_r LP(jw) exp(-jw (tau - tau_g)), LP the 2nd-order Butterworth at the bandwidth and tau_g
+    its group delay; 1e-6 relative (the Pade approximant's error) up to 3 Hz at 20 m/s. The
+    right track does not reach rl, the left does not reach the front corners."""
+    from damperx import preview
+
+    car = damped()
+    bw, speed = 4.0, 20.0
+    ctrl = preview.rear_feedforward(car, damperx.PD(), speed, pade_order=8, bandwidth=bw)
+    assert ctrl.order == 2 * (8 + 2) and ctrl.outputs == "forces"
+    k = ctrl.measurements.index("road_front_left")
+    kr = ctrl.measurements.index("road_front_right")
+    f = np.linspace(0.1, 3.0, 12)
+    s = 2j * np.pi * f
+    H = np.array([ctrl.C @ np.linalg.solve(si * np.eye(ctrl.order) - ctrl.A, ctrl.B) + ctrl.D
+                  for si in s])  # fmt: skip
+    w = 2 * np.pi * bw
+    lag = np.sqrt(2) / w
+    tau = car.wheelbase / speed
+    want = -car.ksr * w**2 / (s**2 + np.sqrt(2) * w * s + w**2) * np.exp(-s * (tau - lag))
+    np.testing.assert_allclose(H[:, 2, k], want, rtol=1e-6)
+    rate = ctrl.measurements.index("road_front_left_rate")  # the rear has a damper here
+    np.testing.assert_allclose(H[:, 2, rate], want * car.csr / car.ksr, rtol=1e-6)
+    assert np.abs(H[:, 2, kr]).max() == 0 and np.abs(H[:, :2, k]).max() == 0
+
+
+@conftest.tyre_pulls
+def test_rear_preview_keeps_the_feedback_and_lowers_pitch():
+    """On a flat road with a levelling step, LMFC + preview runs as LMFC (the feedback part is
+    kept; 1e-9, the modal law now allocated in Python); on 16 class C roads at 20 m/s it lowers
+    the mean pitch a_w against LMFC on the same roads."""
+    from damperx import preview
+
+    car = damperx.Vehicle()
+    pv = preview.rear_feedforward(car, damperx.LMFC(), 20.0)
+    step = damperx.Reference.step(0.2, heave=0.02, pitch=0.01)
+    kw = dict(speed=20.0, duration=1.0, reference=step)
+    a = damperx.simulate(car, damperx.LMFC(), damperx.FlatRoad(), **kw)
+    b = damperx.simulate(car, pv, damperx.FlatRoad(), **kw)
+    rel_close(b.states, a.states, 1e-9)
+    cmp = damperx.compare({"LMFC": damperx.LMFC(), "preview": pv}, car,
+                          damperx.ISO8608Road("C"), n_roads=16, seed=4, duration=5.0,
+                          progress=False)  # fmt: skip
+    base = cmp.batches["LMFC"].metrics["pitch_aw"].mean()
+    assert cmp.batches["preview"].metrics["pitch_aw"].mean() < 0.95 * base
+
+
+def test_rear_feedforward_refuses_bad_input():
+    """pade_order beyond what the order limit leaves, a bad bandwidth or speed: named."""
+    from damperx import preview
+
+    car = damped()
+    for kw, name in ((dict(pade_order=11), "pade_order"), (dict(pade_order=0), "pade_order"),
+                     (dict(bandwidth=-1.0), "bandwidth"), (dict(speed=0.0), "speed")):  # fmt: skip
+        args = dict(speed=20.0) | kw
+        with pytest.raises(damperx.ParameterError) as e:
+            preview.rear_feedforward(car, damperx.LMFC(), **args)
+        assert e.value.parameter == name
