@@ -199,3 +199,82 @@ impl<T: Real> LaneCompSum<T> {
         self.total().lane(l)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compensated_sum_is_exact_where_a_plain_sum_is_not() {
+        // Exact sums worked out by hand: 1e16 + 1 - 1e16 = 1 (a plain f64 sum gives 0), and
+        // 0.1 added 10 times is 1 to the last bit (a plain sum gives 0.9999999999999999).
+        let mut s = LaneCompSum::<f64>::zero();
+        for v in [1e16, 1.0, -1e16] {
+            s.add(v);
+        }
+        assert_eq!(s.total(), 1.0);
+        assert_eq!(1e16 + 1.0 - 1e16, 0.0);
+        let mut t = LaneCompSum::<f64>::zero();
+        for _ in 0..10 {
+            t.add(0.1);
+        }
+        assert_eq!(t.total(), 1.0);
+        // Per lane, the lane form takes each lane's own branch: bit for bit the scalar sums.
+        let data = |l: usize, k: usize| -> f64 {
+            [1e16, 1.0, -1e16, 0.1, 3.0e-300, -7.5][(k + l) % 6] * (1.0 + l as f64)
+        };
+        let mut lane = LaneCompSum::<f64x4>::zero();
+        let mut scalar = [LaneCompSum::<f64>::zero(); 4];
+        for k in 0..600 {
+            lane.add(f64x4::from_fn(|l| data(l, k)));
+            for (l, sc) in scalar.iter_mut().enumerate() {
+                sc.add(data(l, k));
+            }
+        }
+        for (l, sc) in scalar.iter().enumerate() {
+            assert_eq!(lane.value(l).to_bits(), sc.total().to_bits(), "lane {l}");
+        }
+    }
+
+    #[test]
+    fn lane_operations_follow_the_documented_scalar_rules() {
+        // Against the rules in the trait's docs, per lane: max keeps a NaN, clamp_sym
+        // lets NaN through and clamps to [-limit, limit], at_limit is |x| >= limit, and the
+        // selects are false for NaN.
+        let nan = f64::NAN;
+        let x = f64x4::from([nan, 2.0, -3.0, 0.5]);
+        // Called through the trait: wide's inherent methods of the same names differ for NaN.
+        let m = Real::max(x, f64x4::splat(1.0));
+        assert!(m.lane(0).is_nan());
+        assert_eq!([m.lane(1), m.lane(2), m.lane(3)], [2.0, 1.0, 1.0]);
+        // A NaN on either side comes out (the scalar `a >= b || a.is_nan()` picks b = NaN too).
+        assert!(Real::max(nan, 1.0).is_nan() && Real::max(1.0, nan).is_nan());
+        assert!(Real::max(f64x4::splat(1.0), x).lane(0).is_nan());
+        let c = Real::clamp_sym(x, f64x4::splat(1.0));
+        assert!(c.lane(0).is_nan());
+        assert_eq!([c.lane(1), c.lane(2), c.lane(3)], [1.0, -1.0, 0.5]);
+        let lim = Real::at_limit(x, f64x4::splat(2.0));
+        assert_eq!(
+            [lim.lane(0), lim.lane(1), lim.lane(2), lim.lane(3)],
+            [0.0, 1.0, 1.0, 0.0]
+        );
+        let (yes, no) = (f64x4::splat(1.0), f64x4::splat(0.0));
+        let ge = Real::ge_select(x, f64x4::splat(0.5), yes, no);
+        let gt = Real::gt_select(x, f64x4::splat(0.5), yes, no);
+        assert_eq!(
+            [ge.lane(0), ge.lane(1), ge.lane(2), ge.lane(3)],
+            [0.0, 1.0, 0.0, 1.0]
+        );
+        assert_eq!(
+            [gt.lane(0), gt.lane(1), gt.lane(2), gt.lane(3)],
+            [0.0, 1.0, 0.0, 0.0]
+        );
+        for (l, v) in [nan, 2.0, -3.0, 0.5].into_iter().enumerate() {
+            assert_eq!(Real::at_limit(v, 2.0), lim.lane(l));
+            assert_eq!(v.ge_select(0.5, 1.0, 0.0), ge.lane(l));
+            assert_eq!(v.gt_select(0.5, 1.0, 0.0), gt.lane(l));
+        }
+        assert_eq!(<f64x8 as Real>::LANES, 8);
+        assert_eq!(f64x2::from_fn(|i| i as f64 * 3.0).lane(1), 3.0);
+    }
+}

@@ -263,3 +263,140 @@ pub fn simulate_from(
     }
     Ok(traces)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::{Lmfc, Pd};
+    use crate::road::BumpRoad;
+
+    fn invalid_name(e: Error) -> String {
+        match e {
+            Error::InvalidParameter { name, .. } => name,
+            other => panic!("expected InvalidParameter, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn timing_counts_whole_steps() {
+        // Hand values: 5 s at 1 ms is 5000 steps (not 5001 from rounding 5.0/1e-3 up);
+        // 1.5 ms at 1 ms is 2 steps (whole steps, at least the duration).
+        assert_eq!(
+            Timing::new(20.0, 5.0, 1e-3).unwrap().n_steps().unwrap(),
+            5000
+        );
+        assert_eq!(
+            Timing::new(20.0, 1.5e-3, 1e-3).unwrap().n_steps().unwrap(),
+            2
+        );
+        assert_eq!(Timing::new(20.0, 0.1, 0.1).unwrap().n_steps().unwrap(), 1);
+        assert_eq!(
+            invalid_name(Timing::new(0.0, 1.0, 1e-3).unwrap_err()),
+            "speed"
+        );
+        assert_eq!(
+            invalid_name(Timing::new(1.0, f64::NAN, 1e-3).unwrap_err()),
+            "duration"
+        );
+        assert_eq!(invalid_name(Timing::new(1.0, 1.0, 2.0).unwrap_err()), "dt");
+        let huge = Timing::new(1.0, 1e12, 1e-3).unwrap().n_steps().unwrap_err();
+        assert!(matches!(huge, Error::TooLarge { ref parameter, .. } if parameter == "duration"));
+    }
+
+    #[test]
+    fn at_rest_on_a_flat_road_nothing_moves() {
+        // MODEL.md's states are deviations from static equilibrium: from rest on a flat road
+        // every trace is exactly zero, and the traces have n + 1 rows of their widths.
+        let car = Vehicle::default();
+        let c = Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap());
+        let timing = Timing::new(20.0, 0.2, 1e-3).unwrap();
+        let tr = simulate(
+            &car,
+            &c,
+            &AnyRoad::Flat,
+            timing,
+            None,
+            None,
+            &Hardware::default(),
+        )
+        .unwrap();
+        assert_eq!(tr.n_samples, 201);
+        assert_eq!(tr.states.len(), 201 * N_PLANT);
+        assert_eq!(tr.forces.len(), 201 * 4);
+        assert_eq!(tr.reference_model.len(), 201 * 3);
+        for v in [
+            &tr.states,
+            &tr.forces,
+            &tr.road,
+            &tr.body_accel,
+            &tr.tyre_load,
+        ] {
+            assert!(v.iter().all(|&x| x == 0.0));
+        }
+        assert!((tr.t[200] - 0.2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_rear_wheels_meet_the_bump_l_over_v_later() {
+        // MODEL.md: the rear axle trails by L = a + b, so it meets the road tau = L / v later:
+        // 3.1 m at 20 m/s is 0.155 s, 155 steps of 1 ms. The recorded road heights under the
+        // rear corners are the front ones 155 samples earlier; nothing reaches the rear before.
+        let car = Vehicle::default();
+        let bump = AnyRoad::Bump(BumpRoad::new(0.05, 0.5, 0.2, 1.0).unwrap());
+        let c = Controller::Pd(Pd::new(20.0, 5.0).unwrap());
+        let timing = Timing::new(20.0, 0.5, 1e-3).unwrap();
+        let tr = simulate(&car, &c, &bump, timing, None, None, &Hardware::default()).unwrap();
+        let road = |k: usize, corner: usize| tr.road[4 * k + corner];
+        let lag = 155;
+        let mut front_on = None;
+        for k in 0..tr.n_samples {
+            if front_on.is_none() && road(k, 0) != 0.0 {
+                front_on = Some(k);
+            }
+            if k >= lag {
+                for (rear, front) in [(2, 0), (3, 1)] {
+                    assert!(
+                        (road(k, rear) - road(k - lag, front)).abs() < 1e-12,
+                        "k={k}"
+                    );
+                }
+            } else {
+                assert_eq!(road(k, 2), 0.0);
+            }
+        }
+        // The front meets the foot at x = 1 m, t = 0.05 s.
+        assert_eq!(front_on, Some(51));
+        // And the body responds to the front before the rear has felt anything.
+        assert!(tr.states[N_PLANT * 100] != 0.0);
+    }
+
+    #[test]
+    fn bad_starts_name_the_parameter() {
+        let car = Vehicle::default();
+        let c = Controller::Pd(Pd::new(20.0, 5.0).unwrap());
+        let timing = Timing::new(20.0, 0.1, 1e-3).unwrap();
+        let mut init = [0.0; N_PLANT];
+        init[3] = f64::NAN;
+        let e = simulate(
+            &car,
+            &c,
+            &AnyRoad::Flat,
+            timing,
+            None,
+            Some(init),
+            &Hardware::default(),
+        )
+        .unwrap_err();
+        assert_eq!(invalid_name(e), "initial_state[3]");
+        let bump = AnyRoad::Bump(BumpRoad::new(0.05, 0.5, 0.2, 1.0).unwrap());
+        let act = Actuator::IDEAL;
+        assert_eq!(
+            invalid_name(stationary_state(&car, &c, &bump, 20.0, &act).unwrap_err()),
+            "start"
+        );
+        assert_eq!(
+            stationary_state(&car, &c, &AnyRoad::Flat, 20.0, &act).unwrap(),
+            [0.0; N_STATE]
+        );
+    }
+}

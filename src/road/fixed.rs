@@ -149,3 +149,99 @@ impl Road for BumpRoad {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sine_heights_are_the_formula_and_slopes_its_derivative() {
+        // Heights against MODEL.md's formula written here; slopes against a central
+        // difference of the heights (O(h^2) = 1e-10 relative for h = 1e-5 m).
+        let (amp, lambda, phase) = (0.03, 7.5, 90.0);
+        let road = SineRoad::new(amp, lambda, phase).unwrap();
+        for &x in &[-12.3, -0.4, 0.0, 1.0, 3.75, 18.1] {
+            let s = road.sample(x);
+            let left = amp * (2.0 * PI * x / lambda).sin();
+            let right = amp * (2.0 * PI * x / lambda - PI / 2.0).sin();
+            assert!((s.left - left).abs() < 1e-15 && (s.right - right).abs() < 1e-15);
+            let h = 1e-5;
+            let (a, b) = (road.sample(x + h), road.sample(x - h));
+            let scale = amp * 2.0 * PI / lambda;
+            assert!(((a.left - b.left) / (2.0 * h) - s.left_slope).abs() < 1e-8 * scale);
+            assert!(((a.right - b.right) / (2.0 * h) - s.right_slope).abs() < 1e-8 * scale);
+        }
+        assert_eq!(
+            road.shortest_wavelength(),
+            Some(ShortestWavelength {
+                wavelength: 7.5,
+                feature: Feature::Wavelength
+            })
+        );
+    }
+
+    #[test]
+    fn bump_is_the_papers_trapezoid() {
+        // Hand values for height 0.1 m, ramps 0.4 m, top 0.2 m, foot at 2 m: up over
+        // [2, 2.4], flat over [2.4, 2.6], down over [2.6, 3.0], zero elsewhere.
+        let b = BumpRoad::new(0.1, 0.4, 0.2, 2.0).unwrap();
+        let cases = [
+            (1.0, 0.0, 0.0),
+            (2.0, 0.0, 0.0),
+            (2.1, 0.025, 0.25),
+            (2.5, 0.1, 0.0),
+            (2.9, 0.025, -0.25),
+            (3.0, 0.0, 0.0),
+            (-5.0, 0.0, 0.0),
+        ];
+        for (x, h, slope) in cases {
+            let s = b.sample(x);
+            assert!(
+                (s.left - h).abs() < 1e-15 && (s.right - h).abs() < 1e-15,
+                "x={x}"
+            );
+            assert!(
+                (s.left_slope - slope).abs() < 1e-12,
+                "x={x}: {}",
+                s.left_slope
+            );
+        }
+        let right_only = b.on_track(false, true).sample(2.5);
+        assert_eq!((right_only.left, right_only.right), (0.0, 0.1));
+        assert_eq!(b.shortest_wavelength().unwrap().wavelength, 0.8);
+        assert_eq!(b.on_track(false, false).shortest_wavelength(), None);
+    }
+
+    #[test]
+    fn bad_fixed_roads_name_the_parameter() {
+        let name = |e: Error| match e {
+            Error::InvalidParameter { name, .. } => name,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(
+            name(SineRoad::new(-0.1, 1.0, 0.0).unwrap_err()),
+            "amplitude"
+        );
+        assert_eq!(
+            name(SineRoad::new(0.1, 0.0, 0.0).unwrap_err()),
+            "wavelength"
+        );
+        assert_eq!(
+            name(SineRoad::new(0.1, 1.0, f64::NAN).unwrap_err()),
+            "phase_deg"
+        );
+        assert_eq!(
+            name(BumpRoad::new(f64::NAN, 1.0, 0.0, 0.0).unwrap_err()),
+            "height"
+        );
+        let step = BumpRoad::new(0.1, 0.0, 0.0, 0.0).unwrap_err();
+        assert!(step.to_string().contains("step"), "{step}");
+        assert_eq!(name(step), "ramp");
+        assert_eq!(name(BumpRoad::new(0.1, 1.0, -1.0, 0.0).unwrap_err()), "top");
+        assert_eq!(
+            name(BumpRoad::new(0.1, 1.0, 0.0, f64::INFINITY).unwrap_err()),
+            "start"
+        );
+        assert_eq!(FlatRoad.sample(3.0), TrackSample::default());
+    }
+}

@@ -197,3 +197,104 @@ impl Road for ProfileRoad {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolant_and_slopes_are_the_segments() {
+        // Hand values on a non-uniform grid (bisection lookup) and on a uniform one (O(1)
+        // lookup): linear between samples, the segment's slope, zero outside the extent.
+        let p = ProfileRoad::new(
+            vec![0.0, 1.0, 1.5, 4.0],
+            vec![0.0, 0.02, -0.01, 0.04],
+            vec![0.01, 0.01, 0.01, 0.01],
+        )
+        .unwrap();
+        let s = p.sample(1.25);
+        assert!((s.left - 0.005).abs() < 1e-15, "{}", s.left);
+        assert!((s.left_slope - (-0.06)).abs() < 1e-15);
+        assert_eq!((s.right, s.right_slope), (0.01, 0.0));
+        let s = p.sample(4.0);
+        assert!((s.left - 0.04).abs() < 1e-15 && (s.left_slope - 0.02).abs() < 1e-15);
+        assert_eq!(p.sample(-0.1), TrackSample::default());
+        assert_eq!(p.sample(4.01), TrackSample::default());
+        assert_eq!(p.sample(f64::NAN), TrackSample::default());
+        let u = ProfileRoad::uniform(-1.0, 0.5, vec![0.0, 1.0, 3.0], vec![0.0; 3]).unwrap();
+        assert_eq!(u.x(), &[-1.0, -0.5, 0.0]);
+        let s = u.sample(-0.25);
+        assert!((s.left - 2.0).abs() < 1e-15 && (s.left_slope - 4.0).abs() < 1e-15);
+        assert_eq!(p.shortest_wavelength().unwrap().wavelength, 1.0);
+    }
+
+    #[test]
+    fn resample_is_the_moving_average() {
+        // A linear profile's mean over any window inside it is its value at the centre
+        // (exact), and the profile is zero outside, so a window over the end averages in
+        // zeros: at the last point x1 the window [x1 - dx/2, x1 + dx/2] holds half the line.
+        let x: Vec<f64> = (0..=100).map(|i| i as f64 * 0.1).collect();
+        let left: Vec<f64> = x.iter().map(|&x| 0.01 * x).collect();
+        let p = ProfileRoad::new(x, left, vec![0.0; 101]).unwrap();
+        let r = p.resample(0.5).unwrap();
+        assert_eq!(r.x().len(), 21);
+        let (l, _) = r.tracks();
+        for (k, &v) in l.iter().enumerate().skip(1).take(19) {
+            let c = k as f64 * 0.5;
+            assert!((v - 0.01 * c).abs() < 1e-15, "k={k}: {v}");
+        }
+        // Last window [9.75, 10.25]: integral of 0.01 x over [9.75, 10] divided by 0.5.
+        let last = 0.01 * (10.0f64.powi(2) - 9.75f64.powi(2)) / 2.0 / 0.5;
+        assert!((l[20] - last).abs() < 1e-15, "{} vs {last}", l[20]);
+        // A sine of wavenumber n is attenuated by sinc(n dx) (the documented response),
+        // measured at a crest away from the ends.
+        let n = 0.4;
+        let x: Vec<f64> = (0..=4000).map(|i| i as f64 * 0.01).collect();
+        let s: Vec<f64> = x
+            .iter()
+            .map(|&x| (2.0 * std::f64::consts::PI * n * x).cos())
+            .collect();
+        let p = ProfileRoad::new(x, s, vec![0.0; 4001]).unwrap();
+        let dx = 0.5;
+        let r = p.resample(dx).unwrap();
+        let crest = r.tracks().0[40]; // x = 20 m, a crest of cos(2 pi 0.4 x)
+        let sinc = (std::f64::consts::PI * n * dx).sin() / (std::f64::consts::PI * n * dx);
+        // The piecewise-linear input is itself the sine to within (pi n 0.01)^2 / 2 ~ 8e-5.
+        assert!((crest - sinc).abs() < 1e-4, "{crest} vs {sinc}");
+    }
+
+    #[test]
+    fn bad_profiles_name_the_parameter() {
+        let shape = |r: Result<ProfileRoad>| match r {
+            Err(Error::Shape { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        let invalid = |r: Result<ProfileRoad>| match r {
+            Err(Error::InvalidParameter { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(
+            shape(ProfileRoad::new(vec![0.0], vec![0.0], vec![0.0])),
+            "x"
+        );
+        assert_eq!(
+            shape(ProfileRoad::new(vec![0.0, 1.0], vec![0.0], vec![0.0; 2])),
+            "left"
+        );
+        assert_eq!(
+            shape(ProfileRoad::new(vec![0.0, 1.0], vec![0.0; 2], vec![0.0])),
+            "right"
+        );
+        let nan = ProfileRoad::new(vec![0.0, 1.0], vec![0.0, f64::NAN], vec![0.0; 2]);
+        assert_eq!(invalid(nan), "left[1]");
+        let back = ProfileRoad::new(vec![0.0, 1.0, 1.0], vec![0.0; 3], vec![0.0; 3]);
+        assert_eq!(invalid(back), "x[2]");
+        let p = ProfileRoad::uniform(0.0, 1.0, vec![0.0; 3], vec![0.0; 3]).unwrap();
+        assert_eq!(invalid(p.resample(0.0)), "dx");
+        assert_eq!(invalid(p.resample(1e-9)), "dx");
+        assert_eq!(
+            invalid(ProfileRoad::uniform(0.0, -1.0, vec![0.0; 2], vec![0.0; 2])),
+            "dx"
+        );
+    }
+}

@@ -163,3 +163,90 @@ pub fn corner_input<R: Road + ?Sized>(road: &R, speed: f64, wheelbase: f64, t: f
         ],
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn invalid_name(e: Error) -> String {
+        match e {
+            Error::InvalidParameter { name, .. } => name,
+            other => panic!("expected InvalidParameter, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn rear_axle_sees_the_front_track_l_over_v_later() {
+        // Compared with MODEL.md's road section: the rear wheels see the track at x - L, so the
+        // rear heights and road velocities at t are the front ones at t - L/v (0.155 s for
+        // L = 3.1 m at 20 m/s). A bump on the left track only, so left and right stay apart.
+        let bump = BumpRoad::new(0.08, 0.5, 0.3, 5.0)
+            .unwrap()
+            .on_track(true, false);
+        let (v, l): (f64, f64) = (20.0, 3.1);
+        let tau = l / v;
+        assert!((tau - 0.155).abs() < 1e-15);
+        let mut seen = 0;
+        for k in 0..6000 {
+            let t = k as f64 * 1e-4;
+            let now = corner_input(&bump, v, l, t);
+            let before = corner_input(&bump, v, l, t - tau);
+            for (rear, front) in [(2, 0), (3, 1)] {
+                assert!(
+                    (now.height[rear] - before.height[front]).abs() < 1e-12,
+                    "t={t}"
+                );
+                // Slopes jump at the ramp ends: compare away from them (x within 1e-9 m).
+                let x = v * (t - tau) - 5.0;
+                let near_kink = [0.0, 0.5, 0.8, 1.3].iter().any(|e| (x - e).abs() < 1e-9);
+                if !near_kink {
+                    assert_eq!(now.velocity[rear], before.velocity[front], "t={t}");
+                }
+            }
+            assert_eq!(now.height[1], 0.0);
+            assert_eq!(now.height[3], 0.0);
+            seen += usize::from(now.height[2] != 0.0);
+        }
+        // The rear-left wheel is on the bump while x - L is in (5, 6.3) m: 65 ms, 650 samples.
+        assert!((649..=651).contains(&seen), "{seen}");
+        // Hand values: at t = 0.4 s the front-left is 3 m past the bump, the rear-left at
+        // x = 8 - 3.1 = 4.9 m, 0.1 m before its foot; at t = 0.42 s the rear-left is 0.3 m up
+        // the ramp: height 0.08 * 0.3 / 0.5, road velocity v * 0.08 / 0.5.
+        let a = corner_input(&bump, v, l, 0.4);
+        assert_eq!(a.height, [0.0; 4]);
+        let b = corner_input(&bump, v, l, 0.42);
+        assert!((b.height[2] - 0.048).abs() < 1e-12);
+        assert!((b.velocity[2] - 3.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn resolution_rule_is_eight_steps_per_shortest_wavelength() {
+        // The documented rule dt <= lambda / (8 v), worked out by hand per road kind.
+        let sine = SineRoad::new(0.01, 1.0, 0.0).unwrap();
+        // lambda 1 m at 20 m/s: dt <= 1 / 160 = 6.25e-3 s.
+        assert!(check_resolved(&sine, 20.0, 6.25e-3).is_ok());
+        let e = check_resolved(&sine, 20.0, 6.3e-3).unwrap_err();
+        assert!(e.to_string().contains("6.2500e-3"), "{e}");
+        assert_eq!(invalid_name(e), "dt");
+        // A bump's wavelength is 2 ramp: ramp 0.25 m at 10 m/s -> dt <= 0.5 / 80.
+        let bump = BumpRoad::new(0.05, 0.25, 0.0, 1.0).unwrap();
+        assert!(check_resolved(&bump, 10.0, 0.5 / 80.0).is_ok());
+        assert!(check_resolved(&bump, 10.0, 0.5 / 79.0).is_err());
+        // A flat road, a zero-amplitude sine and a zero bump have nothing to resolve.
+        assert!(check_resolved(&FlatRoad, 1e3, 1.0).is_ok());
+        let flat_sine = SineRoad::new(0.0, 0.01, 0.0).unwrap();
+        assert!(check_resolved(&flat_sine, 50.0, 0.1).is_ok());
+        let no_bump = BumpRoad::new(0.0, 0.01, 0.0, 1.0).unwrap();
+        assert!(check_resolved(&no_bump, 50.0, 0.1).is_ok());
+        // A profile's smallest spacing 0.1 m -> wavelength 0.2 m: at 5 m/s dt <= 0.2 / 40.
+        let p = ProfileRoad::new(
+            vec![0.0, 0.5, 0.6, 2.0],
+            vec![0.0, 0.01, 0.0, 0.0],
+            vec![0.0; 4],
+        )
+        .unwrap();
+        assert!(check_resolved(&p, 5.0, 0.2 / 40.0).is_ok());
+        let e = check_resolved(&p, 5.0, 0.2 / 39.0).unwrap_err();
+        assert!(e.to_string().contains("resample"), "{e}");
+    }
+}

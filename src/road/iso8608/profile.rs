@@ -95,4 +95,39 @@ mod tests {
         assert_eq!(p.height(11.01), (0.0, 0.0));
         assert_eq!(p.height(f64::NAN), (0.0, 0.0));
     }
+
+    #[test]
+    fn road_sample_is_the_interpolant_with_segment_slopes() {
+        // Hand values: the same grid read through the Road trait, with each segment's slope
+        // (m/m); zero outside the grid, and for a grid of fewer than two points.
+        let p = TwoTrackProfile {
+            x0: 10.0,
+            dx: 0.5,
+            left: vec![0.0, 1.0, 3.0],
+            right: vec![2.0, 2.0, -2.0],
+        };
+        let s = p.sample(10.25);
+        assert_eq!(
+            (s.left, s.right, s.left_slope, s.right_slope),
+            (0.5, 2.0, 2.0, 0.0)
+        );
+        let s = p.sample(10.75);
+        assert_eq!(
+            (s.left, s.right, s.left_slope, s.right_slope),
+            (2.0, 0.0, 4.0, -8.0)
+        );
+        // The last point belongs to the last segment.
+        let s = p.sample(11.0);
+        assert_eq!((s.left, s.left_slope), (3.0, 4.0));
+        for x in [9.99, 11.01, f64::NAN] {
+            assert_eq!(p.sample(x), TrackSample::default());
+        }
+        let one = TwoTrackProfile {
+            x0: 0.0,
+            dx: 1.0,
+            left: vec![1.0],
+            right: vec![1.0],
+        };
+        assert_eq!(one.sample(0.0), TrackSample::default());
+    }
 }

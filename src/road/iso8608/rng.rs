@@ -48,3 +48,84 @@ pub(crate) fn normal_pair(rng: &mut ChaCha8Rng) -> (f64, f64) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splitmix64_is_the_reference_generator() {
+        // The published test vector of Vigna's splitmix64.c: seed 1234567, first five outputs.
+        let mut s = 1234567u64;
+        let expected = [
+            6457827717110365317u64,
+            3203168211198807973,
+            9817491932198370423,
+            4593380528125082431,
+            16408922859458223821,
+        ];
+        for e in expected {
+            assert_eq!(splitmix64(&mut s), e);
+        }
+    }
+
+    #[test]
+    fn road_stream_is_keyed_as_documented() {
+        // The module contract: key = four SplitMix64 outputs of the seed, little-endian, in
+        // order; stream = road index; word position 0. Built here from the reference vector.
+        let words = [
+            6457827717110365317u64,
+            3203168211198807973,
+            9817491932198370423,
+            4593380528125082431,
+        ];
+        let mut key = [0u8; 32];
+        for (chunk, w) in key.chunks_exact_mut(8).zip(words) {
+            chunk.copy_from_slice(&w.to_le_bytes());
+        }
+        for stream in [0u64, 1, 77, u64::MAX] {
+            let mut reference = ChaCha8Rng::from_seed(key);
+            reference.set_stream(stream);
+            let mut ours = road_rng(1234567, stream);
+            for _ in 0..8 {
+                assert_eq!(ours.next_u64(), reference.next_u64());
+            }
+            assert_eq!(chacha_for(1234567, stream).next_u64(), {
+                let mut r = ChaCha8Rng::from_seed(key);
+                r.set_stream(stream);
+                r.next_u64()
+            });
+        }
+        // Neighbouring roads draw different numbers.
+        assert_ne!(road_rng(5, 0).next_u64(), road_rng(5, 1).next_u64());
+    }
+
+    #[test]
+    fn normal_pairs_are_independent_standard_normals() {
+        // Against the moments of N(0, 1): 200,000 pairs, mean (SE 0.0016), variance (SE
+        // 0.0022), kurtosis 3 (SE 0.008), within-pair correlation 0 (SE 0.0022); tolerances
+        // are 5 standard errors. The tails: P(|x| > 3) = 0.0027 (SE 8e-5).
+        let mut rng = road_rng(2024, 3);
+        let n = 200_000;
+        let (mut s1, mut s2, mut s4, mut suv, mut tail) = (0.0, 0.0, 0.0, 0.0, 0usize);
+        for _ in 0..n {
+            let (u, v) = normal_pair(&mut rng);
+            for x in [u, v] {
+                s1 += x;
+                s2 += x * x;
+                s4 += x.powi(4);
+                tail += usize::from(x.abs() > 3.0);
+            }
+            suv += u * v;
+        }
+        let m = (2 * n) as f64;
+        let mean = s1 / m;
+        let var = s2 / m - mean * mean;
+        assert!(mean.abs() < 5.0 * 0.0016, "mean {mean}");
+        assert!((var - 1.0).abs() < 5.0 * 0.0022, "variance {var}");
+        assert!((s4 / m / (var * var) - 3.0).abs() < 5.0 * 0.008, "kurtosis");
+        assert!((suv / n as f64).abs() < 5.0 * 0.0022, "correlation");
+        let p = tail as f64 / m;
+        assert!((p - 0.0027).abs() < 5.0 * 8.2e-5, "tail {p}");
+    }
+}

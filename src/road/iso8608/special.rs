@@ -67,4 +67,36 @@ mod tests {
         assert!((ln_gamma(0.5) - PI.sqrt().ln()).abs() < 1e-13);
         assert!((ln_gamma(5.0) - 24f64.ln()).abs() < 1e-13);
     }
+
+    #[test]
+    fn scaled_bessel_k_matches_tables() {
+        // exp(z) K_nu(z) against tabulated values (Abramowitz & Stegun Table 9.8 /
+        // DLMF): K0(1) = 0.42102443824070834, K1(1) = 0.6019072301972346,
+        // K0(0.1) = 2.4270690247020166, K1(2) = 0.13986588181652243; and the closed form
+        // K_{1/2}(z) = sqrt(pi / (2 z)) exp(-z). Tolerance 1e-12 relative.
+        for (nu, z, k) in [
+            (0.0, 1.0, 0.421_024_438_240_708_34),
+            (1.0, 1.0, 0.601_907_230_197_234_6),
+            (0.0, 0.1, 2.427_069_024_702_017),
+            (1.0, 2.0, 0.139_865_881_816_522_43),
+        ] {
+            let got = scaled_bessel_k(nu, z);
+            let want = k * f64::exp(z);
+            assert!(
+                (got / want - 1.0).abs() < 1e-12,
+                "K_{nu}({z}): {got} vs {want}"
+            );
+        }
+        for z in [0.05, 0.7, 3.0, 25.0] {
+            let want = (PI / (2.0 * z)).sqrt();
+            assert!(
+                (scaled_bessel_k(0.5, z) / want - 1.0).abs() < 1e-12,
+                "z={z}"
+            );
+        }
+        // sinc: 1 at 0, zeros at the integers, 2/pi at 1/2.
+        assert_eq!(sinc(0.0), 1.0);
+        assert!(sinc(1.0).abs() < 1e-15 && sinc(-3.0).abs() < 1e-15);
+        assert!((sinc(0.5) - 2.0 / PI).abs() < 1e-15);
+    }
 }
