@@ -1,70 +1,20 @@
 //! The integrator's order: `simulate` (fixed-step RK4 through `integrator::LaneRun`) against
-//! the exact solution `x(t) = exp(A t) x0` of the linear closed loop, with `A` written from
-//! MODEL.md in the test (the paper car under Table 2's LMFC: 14 plant states plus the three
-//! reference-model states, on a flat road with no demand) and the matrix exponential taken by
-//! scaling and squaring of a Taylor series in the test (cross-checked against nalgebra's
-//! Pade `DMatrix::exp`). RK4's global error must fall as dt^4: halving dt divides it by ~16.
+//! exact solutions of the linear closed loop, with `A` and `B` those of MODEL.md written out in
+//! `model_md/` (the paper car under Table 2's LMFC: 14 plant states plus the three
+//! reference-model states) and the matrix exponential taken by scaling and squaring of a
+//! Taylor series here (cross-checked against nalgebra's Pade `DMatrix::exp`): from an initial
+//! state on a flat road, `x(t) = exp(A t) x0`; from rest on a sine road, the periodic steady
+//! state from `(i w I - A)^-1 B W` plus `exp(A t)` of the start-up difference. RK4's global
+//! error must fall as dt^4: halving dt divides it by ~16 (on the sine road only if the road is
+//! evaluated at the stage times t, t + h/2, t + h). Also one step against RK4's stability
+//! polynomial.
+
+mod model_md;
 
 use damperx::actuator::Hardware;
-use damperx::{simulate, AnyRoad, Controller, Lmfc, Timing, Vehicle};
-use nalgebra::{DMatrix, DVector};
-
-/// MODEL.md's closed loop for equal per-mode LMFC gains, written out for heave, pitch and roll
-/// (the paper's car has no passive dampers; MODEL.md's plant eq. 1 general form with c = ct = 0).
-fn lmfc_matrix(v: &Vehicle, kp: f64, kd: f64, am: f64, bm: f64, km: f64) -> DMatrix<f64> {
-    let _ = bm; // bm multiplies the demand r only, which is 0 here.
-    let b1 = kp / kd;
-    let kpm = -km + (am + b1) / b1;
-    let l = [-v.a, -v.a, v.b, v.b];
-    let s = [v.track / 2.0, -v.track / 2.0, v.track / 2.0, -v.track / 2.0];
-    let k = [v.ksf, v.ksf, v.ksr, v.ksr];
-    let n = 17;
-    let mut a = DMatrix::<f64>::zeros(n, n);
-    for p in [0, 2, 4, 6, 8, 10, 12] {
-        a[(p, p + 1)] = 1.0;
-    }
-    // Modal demands u_j = g_j (kp (yref - y) + kd (dyref - dy)) as rows over the state:
-    // yref - y = km xm + (kpm - 1) y, dyref - dy = km am xm + (kpm - 1) dy.
-    let g = [v.ms, v.iyy, v.ixx];
-    let mut u = [[0.0; 17]; 3];
-    for j in 0..3 {
-        u[j][2 * j] = g[j] * kp * (kpm - 1.0);
-        u[j][2 * j + 1] = g[j] * kd * (kpm - 1.0);
-        u[j][14 + j] = g[j] * (kp * km + kd * km * am);
-        // Reference model: dxm = am xm.
-        a[(14 + j, 14 + j)] = am;
-    }
-    // Minimum-norm allocation f = M^T (M M^T)^-1 u.
-    let m = DMatrix::from_row_slice(
-        3,
-        4,
-        &[
-            1.0, 1.0, 1.0, 1.0, l[0], l[1], l[2], l[3], s[0], s[1], s[2], s[3],
-        ],
-    );
-    let pinv = m.transpose() * (&m * m.transpose()).try_inverse().unwrap();
-    for i in 0..4 {
-        // F_i = -k_i (z + l_i theta + s_i phi - zu_i) + f_i.
-        let mut f = [0.0; 17];
-        f[0] = -k[i];
-        f[2] = -k[i] * l[i];
-        f[4] = -k[i] * s[i];
-        f[6 + 2 * i] = k[i];
-        for c in 0..17 {
-            for j in 0..3 {
-                f[c] += pinv[(i, j)] * u[j][c];
-            }
-        }
-        for c in 0..17 {
-            a[(1, c)] += f[c] / v.ms;
-            a[(3, c)] += l[i] * f[c] / v.iyy;
-            a[(5, c)] += s[i] * f[c] / v.ixx;
-            a[(7 + 2 * i, c)] -= f[c] / v.mu;
-        }
-        a[(7 + 2 * i, 6 + 2 * i)] -= v.kt / v.mu;
-    }
-    a
-}
+use damperx::linear::N_INPUT;
+use damperx::{simulate, AnyRoad, Controller, Lmfc, SineRoad, Timing, Vehicle};
+use nalgebra::{Complex, DMatrix, DVector};
 
 /// exp(A): scale by 2^-s so that ||A 2^-s|| < 1/2, 30 Taylor terms, square s times.
 fn expm_taylor(a: &DMatrix<f64>) -> DMatrix<f64> {
@@ -88,7 +38,7 @@ fn expm_taylor(a: &DMatrix<f64>) -> DMatrix<f64> {
 fn rk4_converges_at_fourth_order_to_the_matrix_exponential() {
     let v = Vehicle::default();
     let c = Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap());
-    let a = lmfc_matrix(&v, 20.0, 5.0, -80.0, 80.0, -17.1);
+    let (a, _) = model_md::model_matrices(&v, &model_md::table2());
     // An initial state that excites heave, pitch, roll and the wheels (m, rad, m/s, rad/s).
     let mut x0 = [0.0; 14];
     x0[0] = 0.02;
@@ -144,4 +94,104 @@ fn rk4_converges_at_fourth_order_to_the_matrix_exponential() {
         );
     }
     assert!(errors[2] < 1e-6, "{errors:?}");
+}
+
+#[test]
+fn rk4_on_a_sine_road_converges_at_fourth_order() {
+    // Paper car, Table 2 LMFC, from rest onto a 90-degree two-track sine (A 1 cm, lambda 5 m)
+    // at 20 m/s: w = 2 pi v / lambda (4 Hz), road input W = [zr_i, i w zr_i] with
+    // zr = A (1, e^{-i phi}, e^{-i k L}, e^{-i (phi + k L)}), k = 2 pi / lambda (the rear
+    // trails by L). Steady state X = (i w I - A)^-1 B W, x_s(t) = Im(X e^{i w t}); from rest
+    // x(t) = x_s(t) - exp(A t) x_s(0).
+    let v = Vehicle::default();
+    let c = Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap());
+    let (a, b) = model_md::model_matrices(&v, &model_md::table2());
+    let (amp, lambda, phase_deg, speed) = (0.01, 5.0, 90.0, 20.0);
+    let k = 2.0 * std::f64::consts::PI / lambda;
+    let w = k * speed;
+    let phi = f64::to_radians(phase_deg);
+    let kl = k * v.wheelbase();
+    let e = |theta: f64| Complex::new(theta.cos(), theta.sin());
+    let zr = [e(0.0), e(-phi), e(-kl), e(-phi - kl)].map(|z| z * amp);
+    let mut wv = DVector::<Complex<f64>>::zeros(N_INPUT);
+    for i in 0..4 {
+        wv[i] = zr[i];
+        wv[4 + i] = zr[i] * Complex::new(0.0, w);
+    }
+    let n = a.nrows();
+    let ac = a.map(|x| Complex::new(x, 0.0));
+    let bc = b.map(|x| Complex::new(x, 0.0));
+    let m = DMatrix::<Complex<f64>>::identity(n, n) * Complex::new(0.0, w) - ac;
+    let x_ss = m.lu().solve(&(bc * wv)).unwrap();
+    let t_end = 0.6;
+    let xs = |t: f64| x_ss.map(|z| (z * e(w * t)).im);
+    let exact = xs(t_end) - expm_taylor(&(&a * t_end)) * xs(0.0);
+    let road = AnyRoad::Sine(SineRoad::new(amp, lambda, phase_deg).unwrap());
+    let mut errors = Vec::new();
+    for dt in [2e-3, 1e-3, 5e-4] {
+        let timing = Timing::new(speed, t_end, dt).unwrap();
+        let tr = simulate(&v, &c, &road, timing, None, None, &Hardware::default()).unwrap();
+        let last = tr.n_samples - 1;
+        let state = &tr.states[last * 14..(last + 1) * 14];
+        let err = (0..14)
+            .map(|i| (state[i] - exact[i]).abs())
+            .fold(0.0, f64::max);
+        errors.push(err / exact.amax());
+        eprintln!(
+            "sine road, dt = {dt:e}: relative error {:e}",
+            err / exact.amax()
+        );
+    }
+    for pair in errors.windows(2) {
+        let ratio = pair[0] / pair[1];
+        assert!(
+            (13.0..19.0).contains(&ratio),
+            "error ratio {ratio} for dt halved (expected ~16): {errors:?}"
+        );
+    }
+    assert!(errors[2] < 1e-6, "{errors:?}");
+}
+
+#[test]
+fn one_step_is_the_fourth_order_taylor_polynomial() {
+    // Classical RK4 on dx = lambda x advances by exactly R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24,
+    // z = lambda h (its stability function, from the Butcher tableau): checked to rounding for
+    // real and oscillatory z, the latter as a 2-state rotation dx = [[0, w], [-w, 0]] x.
+    use damperx::integrator::rk4_step;
+    for z in [-2.5, -1.0, -0.1, 0.3, 1.0] {
+        let lambda = 7.0;
+        let h = z / lambda;
+        let x = [1.0];
+        let out = rk4_step(&x, &[lambda], h, |xs: &[f64; 1], _| [lambda * xs[0]]);
+        let r = 1.0 + z + z * z / 2.0 + z.powi(3) / 6.0 + z.powi(4) / 24.0;
+        assert!(
+            (out[0] - r).abs() < 1e-15 * r.abs().max(1.0),
+            "z={z}: {} vs {r}",
+            out[0]
+        );
+    }
+    // Rotation by w h: R(i w h) = (1 - q^2/2 + q^4/24) + i (q - q^3/6), q = w h.
+    let (w, h) = (3.0, 0.2);
+    let q: f64 = w * h;
+    let f = |xs: &[f64; 2], _| [w * xs[1], -w * xs[0]];
+    let x = [1.0, 0.0];
+    let k1 = f(&x, false);
+    let out = rk4_step(&x, &k1, h, f);
+    let re = 1.0 - q * q / 2.0 + q.powi(4) / 24.0;
+    let im = q - q.powi(3) / 6.0;
+    assert!(
+        (out[0] - re).abs() < 1e-15 && (out[1] + im).abs() < 1e-15,
+        "{out:?}"
+    );
+    // The flag tells the end stage from the two midpoint stages: dx = t^3 (Simpson's rule,
+    // which RK4 reduces to here, is exact for cubics): x(h) = h^4 / 4 from x(0) = 0.
+    let h = 0.3;
+    let mut stages = Vec::new();
+    let out = rk4_step(&[0.0], &[0.0], h, |_: &[f64; 1], end| {
+        stages.push(end);
+        let t: f64 = if end { h } else { h / 2.0 };
+        [t.powi(3)]
+    });
+    assert_eq!(stages, [false, false, true]);
+    assert!((out[0] - h.powi(4) / 4.0).abs() < 1e-17);
 }

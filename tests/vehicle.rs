@@ -1,0 +1,121 @@
+//! The car of `src/vehicle.rs`: the allocation against the defining properties of MODEL.md's
+//! minimum-norm pseudo-inverse (`M P = I`, no force on the warp pattern, M's null space), the
+//! geometry against MODEL.md's conventions, and validation naming the field.
+
+// Matrix entries indexed by row and column read better than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
+use damperx::vehicle::{TyreModel, Vehicle, N_PLANT, STATE_NAMES};
+use damperx::Error;
+
+#[test]
+fn allocation_is_the_minimum_norm_inverse_of_m() {
+    // Against the two properties that define pinv(M) for a full-row-rank M: M P = I (the modal
+    // demands are met exactly) and P's columns lie in M's row space, i.e. are orthogonal to
+    // its null space: the warp pattern w = (1, -1, -1, 1) (sum 0 gives heave; with it,
+    // pitch needs w_fl + w_fr = 0 = w_rl + w_rr, and roll w_fl = -w_rl).
+    for v in [
+        Vehicle::default(),
+        Vehicle {
+            a: 1.1,
+            b: 1.9,
+            track: 1.7,
+            ..Vehicle::default()
+        },
+    ] {
+        let p = v.allocation();
+        let l = [-v.a, -v.a, v.b, v.b];
+        let s = [v.track / 2.0, -v.track / 2.0, v.track / 2.0, -v.track / 2.0];
+        let m = [[1.0; 4], l, s];
+        for r in 0..3 {
+            for c in 0..3 {
+                let mp: f64 = (0..4).map(|i| m[r][i] * p[i][c]).sum();
+                let want = if r == c { 1.0 } else { 0.0 };
+                assert!((mp - want).abs() < 1e-12, "(M P)[{r}][{c}] = {mp}");
+            }
+        }
+        let warp = [1.0, -1.0, -1.0, 1.0];
+        for row in &m {
+            let mw: f64 = (0..4).map(|i| row[i] * warp[i]).sum();
+            assert!(mw.abs() < 1e-12, "warp is not in M's null space: {mw}");
+        }
+        for c in 0..3 {
+            let dot: f64 = (0..4).map(|i| p[i][c] * warp[i]).sum();
+            assert!(dot.abs() < 1e-12, "column {c} of P carries warp: {dot}");
+        }
+    }
+}
+
+#[test]
+fn geometry_follows_model_md() {
+    // MODEL.md: levers l = (-a, -a, +b, +b), sides s = (+w/2, -w/2, +w/2, -w/2), L = a + b
+    // (3.1 m for the paper's car); the state order of MODEL.md names 14 states.
+    let v = Vehicle::default();
+    assert_eq!(v.levers(), [-1.4, -1.4, 1.7, 1.7]);
+    assert_eq!(v.sides(), [0.795, -0.795, 0.795, -0.795]);
+    assert!((v.wheelbase() - 3.1).abs() < 1e-15);
+    assert_eq!(STATE_NAMES.len(), N_PLANT);
+    assert_eq!(
+        (STATE_NAMES[0], STATE_NAMES[6], STATE_NAMES[13]),
+        ("heave", "wheel_fl", "wheel_rr_rate")
+    );
+    // Table 1.
+    assert_eq!(
+        (v.ms, v.mu, v.ksf, v.ksr, v.kt),
+        (1500.0, 59.0, 16000.0, 17000.0, 190000.0)
+    );
+    assert_eq!(
+        (v.ixx, v.iyy, v.a, v.b, v.track),
+        (460.0, 2160.0, 1.4, 1.7, 1.59)
+    );
+    // On its bump stops the springs stiffen by k_bs; linearised drops the limits.
+    let limited = Vehicle {
+        travel_limit: Some(0.08),
+        tyre: TyreModel::Unilateral,
+        ..v
+    };
+    let stops = limited.on_bump_stops().unwrap();
+    assert_eq!(stops.ksf, v.ksf + v.bump_stop_stiffness);
+    assert_eq!((stops.tyre, stops.travel_limit), (TyreModel::Linear, None));
+    assert_eq!(limited.linearised(), v);
+    assert!(v.on_bump_stops().is_none());
+}
+
+#[test]
+fn bad_cars_name_the_field() {
+    let name = |v: Vehicle| match v.validate() {
+        Err(Error::InvalidParameter { name, .. }) => name,
+        other => panic!("expected InvalidParameter, got {other:?}"),
+    };
+    let d = Vehicle::default();
+    assert_eq!(name(Vehicle { ms: 0.0, ..d }), "ms");
+    assert_eq!(name(Vehicle { iyy: f64::NAN, ..d }), "iyy");
+    assert_eq!(name(Vehicle { track: -1.0, ..d }), "track");
+    assert_eq!(name(Vehicle { ct: -1.0, ..d }), "ct");
+    assert_eq!(
+        name(Vehicle {
+            travel_limit: Some(0.0),
+            ..d
+        }),
+        "travel_limit"
+    );
+    assert_eq!(
+        name(Vehicle {
+            bump_stop_stiffness: f64::INFINITY,
+            ..d
+        }),
+        "bump_stop_stiffness"
+    );
+    assert!(d.validate().is_ok());
+    assert_eq!(
+        TyreModel::from_name("unilateral").unwrap(),
+        TyreModel::Unilateral
+    );
+    for n in TyreModel::NAMES {
+        assert_eq!(TyreModel::from_name(n).unwrap().name(), n);
+    }
+    match TyreModel::from_name("tubeless") {
+        Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "tyre"),
+        other => panic!("{other:?}"),
+    }
+}
