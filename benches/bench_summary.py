@@ -1,4 +1,4 @@
-"""Time a store's per-point summary (``damperx.store.summarise``) at scale.
+"""Time a store's per-point summary (``damperx.study.store.summarise``) at scale.
 
 A study of ``--points`` points (one sampled range, ``[sample] n``) with ``--roads`` roads per
 point; the rows table has every column a real sweep writes (ids, parameters, all metrics,
@@ -19,7 +19,7 @@ import pyarrow as pa
 
 import damperx
 from damperx import _native
-from damperx.store import summarise
+from damperx.study.store import summarise
 
 
 def main() -> None:

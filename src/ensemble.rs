@@ -44,6 +44,30 @@ pub enum Quantity {
 }
 
 impl Quantity {
+    /// Every recordable quantity, in the order [`Quantity::name`] lists them.
+    pub const ALL: [Quantity; 7] = [
+        Quantity::States,
+        Quantity::Forces,
+        Quantity::Road,
+        Quantity::BodyAccel,
+        Quantity::SuspensionTravel,
+        Quantity::TireForce,
+        Quantity::SeatAccel,
+    ];
+
+    /// The name `record=` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Quantity::States => "states",
+            Quantity::Forces => "forces",
+            Quantity::Road => "road",
+            Quantity::BodyAccel => "body_accel",
+            Quantity::SuspensionTravel => "suspension_travel",
+            Quantity::TireForce => "tire_force",
+            Quantity::SeatAccel => "seat_accel",
+        }
+    }
+
     pub fn from_name(name: &str) -> Result<Self> {
         Ok(match name {
             "states" => Quantity::States,

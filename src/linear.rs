@@ -18,6 +18,13 @@ use crate::vehicle::{Vehicle, N_PLANT};
 /// demands (3) and demand rates (3).
 pub const N_INPUT: usize = 14;
 
+/// Names of the inputs `w`, in order: road heights and vertical velocities (fl fr rl rr), m
+/// and m/s, then the demands and their rates (heave m, pitch and roll rad, per s).
+pub const INPUT_NAMES: [&str; N_INPUT] = [
+    "zr_fl", "zr_fr", "zr_rl", "zr_rr", "dzr_fl", "dzr_fr", "dzr_rl", "dzr_rr", "r_heave",
+    "r_pitch", "r_roll", "dr_heave", "dr_pitch", "dr_roll",
+];
+
 /// `dx = A x + B w`, with `w = [zr(fl fr rl rr), dzr(fl fr rl rr), r(heave pitch roll),
 /// dr(heave pitch roll)]`. The state is the 14 plant states, then the LMFC reference-model
 /// states (3, LMFC only), then the lagged actuator forces (4, with an actuator lag only).

@@ -24,7 +24,9 @@ use crate::lanes::Real;
 /// Gravity used for static wheel loads, m/s^2.
 pub const G: f64 = 9.80665;
 
-const CORNERS: [&str; 4] = ["fl", "fr", "rl", "rr"];
+/// Corner names in the engine's order (front left, front right, rear left, rear right): every
+/// per-corner array and column suffix follows it.
+pub const CORNERS: [&str; 4] = ["fl", "fr", "rl", "rr"];
 const BODY: [&str; 6] = [
     "heave",
     "pitch",

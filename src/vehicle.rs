@@ -45,6 +45,11 @@ pub const STATE_NAMES: [&str; N_PLANT] = [
     "wheel_rr_rate",
 ];
 
+/// SI unit of each plant state, in [`STATE_NAMES`]' order.
+pub const STATE_UNITS: [&str; N_PLANT] = [
+    "m", "m/s", "rad", "rad/s", "rad", "rad/s", "m", "m/s", "m", "m/s", "m", "m/s", "m", "m/s",
+];
+
 /// How the tyre carries load.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum TyreModel {

@@ -6,7 +6,8 @@ RK4 in a Rust engine, with passive, PD and LMFC-PD control over two-track roads.
 
 from . import crg, iso2631, labelled, linear, plot, roads, roughness, seeding, units
 from .compare import Comparison, compare
-from .batch import DEFAULT_SEAT, RECORDABLE, Batch, Traces, batch
+from .batch import Batch, Traces, batch
+from .facts import DEFAULT_SEAT, RECORDABLE
 from .units import METRIC_UNITS, metric_unit
 from ._native import DEFAULT_NOISE_BANDWIDTH, MIN_STEPS_PER_PERIOD, STABILITY_TOLERANCE, __version__
 from .controllers import LMFC, PD, Passive, Reference, Skyhook, StateFeedback, lqr
@@ -79,11 +80,14 @@ __all__ = [
     "ModelValidityWarning",
     "MissingDependencyError",
 ]
-from .optimize import OptimizeResult, evaluate, optimize, pareto
-from .store import StoreIncompleteError, StoreMismatchError, load
-from .sweep import Study, SweepResult, read_study, sweep
+from . import study
+from .study import (
+    OptimizeResult, Study, StoreIncompleteError, StoreMismatchError, SweepResult, evaluate, load,
+    optimize, pareto, read_study, sweep,
+)  # fmt: skip
 
 __all__ += [
+    "study",
     "sweep",
     "Study",
     "SweepResult",

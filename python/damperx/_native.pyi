@@ -19,19 +19,29 @@ F64 = npt.NDArray[np.float64]
 # (listed in .ci/stubtest-allowlist).
 __all__ = [
     "Vehicle", "Controller", "Road",
-    "road_grid", "check_actuator", "check_sensor_noise", "check_reference",
+    "road_grid", "coherency", "check_actuator", "check_sensor_noise", "check_reference",
     "simulate", "check_batch", "batch", "replay", "interpolation_gain",
     "state_space", "eigenvalues", "force_input",
     "comfort_labels", "metric_units", "comfort_reaction", "weighting_response",
     "weighting_apply", "weighting_metrics", "comfort_of_accels",
-    "__version__", "STATE_NAMES", "DEFAULT_ROAD_LENGTH", "GRID_PER_WAVELENGTH",
+    "__version__", "STATE_NAMES", "STATE_UNITS", "CORNERS", "INPUT_NAMES", "DEFAULT_SEAT",
+    "RECORDABLE", "WEIGHTINGS", "K_PITCH", "K_ROLL", "COMFORT_BAND_EDGES", "DEFAULT_ROAD_LENGTH", "GRID_PER_WAVELENGTH",
     "NONSTATIONARY_SHARE", "MIN_STEPS_PER_PERIOD", "DEFAULT_NOISE_BANDWIDTH",
     "STABILITY_TOLERANCE", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS", "ISO8608_CLASSES",
-    "ISO8608_N0",
+    "ISO8608_N0", "ISO8608_DEFAULT_WAVINESS", "ISO8608_DEFAULT_N_MIN", "ISO8608_DEFAULT_N_MAX",
 ]  # fmt: skip
 
 __version__: str
 STATE_NAMES: list[str]
+STATE_UNITS: list[str]
+CORNERS: list[str]
+INPUT_NAMES: list[str]
+DEFAULT_SEAT: tuple[float, float]
+RECORDABLE: list[tuple[str, int]]
+WEIGHTINGS: list[str]
+K_PITCH: float
+K_ROLL: float
+COMFORT_BAND_EDGES: list[float]
 DEFAULT_ROAD_LENGTH: float
 GRID_PER_WAVELENGTH: float
 NONSTATIONARY_SHARE: float
@@ -42,6 +52,9 @@ TYRE_MODELS: list[str]
 DEFAULT_BUMP_STOP_STIFFNESS: float
 ISO8608_CLASSES: list[tuple[str, float]]
 ISO8608_N0: float
+ISO8608_DEFAULT_WAVINESS: float
+ISO8608_DEFAULT_N_MIN: float
+ISO8608_DEFAULT_N_MAX: float
 
 # ----- specs ----------------------------------------------------------------------------------
 
@@ -207,6 +220,7 @@ def check_reference(t: F64, values: F64) -> None: ...
 def check_actuator(actuator: ActuatorSpec) -> None: ...
 def check_sensor_noise(sensor_noise: SensorNoiseSpec) -> None: ...
 def road_grid(road: ISO8608Spec) -> tuple[float, int]: ...
+def coherency(road: ISO8608Spec, n: F64) -> F64: ...
 def check_batch(spec: BatchSpec) -> BatchNotes: ...
 def simulate(
     vehicle: Vehicle,

@@ -1,4 +1,5 @@
-"""Monte-Carlo ensembles: :func:`batch` and the :class:`Batch` it returns."""
+"""Monte-Carlo ensembles: :func:`batch` and the :class:`Batch` it returns. pandas and tqdm are
+imported when a batch runs (``import damperx`` stays light)."""
 
 from __future__ import annotations
 
@@ -9,52 +10,17 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from .controllers import LMFC, PD, Passive, Skyhook, StateFeedback
-from .hardware import Actuator, SensorNoise, hardware_native
-import warnings
-
-from .errors import NonStationaryWarning, check_real
 from .errors import param_error as _param_error
-from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, RoadExtentWarning, SineRoad
-from .labelled import Traces
-from .run import CORNERS, Run, _expect, _warn_liftoff
-from .seeding import SeedLike, master_seed
-from .units import label, metric_unit
+from .labelled import Traces, batch_dataset
+from .run import CORNERS, Run, _warn_liftoff
+from .seeding import SeedLike
+from .spec import DEFAULT_SEAT, RECORDABLE, _int, batch_spec, divergence_text
+from .summary import summary_table
+from .units import label
+from .hardware import Actuator, SensorNoise
 from .vehicle import Vehicle
 
 __all__ = ["batch", "Batch", "Traces", "DEFAULT_SEAT", "RECORDABLE"]
-
-#: Driver's seat of a left-hand-drive saloon: 0.2 m ahead of the CG, 0.37 m to its left.
-DEFAULT_SEAT = (0.2, 0.37)
-
-#: Quantities ``record=`` accepts, with their widths.
-RECORDABLE = {
-    "states": 14,
-    "forces": 4,
-    "road": 4,
-    "body_accel": 3,
-    "suspension_travel": 4,
-    "tire_force": 4,
-    "seat_accel": 1,
-}
-
-_CONTROLLERS = (Passive, PD, LMFC, Skyhook, StateFeedback)
-_ROADS = (ISO8608Road, FlatRoad, SineRoad, BumpRoad, ProfileRoad)
-
-
-def _per_road(name: str, value: Any, kinds: tuple[type, ...], n_roads: int) -> list[Any]:
-    items = list(value) if isinstance(value, Sequence) and not isinstance(value, str) else [value]
-    if len(items) not in (1, n_roads):
-        raise _param_error(name, f"{name}: needs one entry or n_roads = {n_roads}, got {len(items)}")
-    for it in items:
-        _expect(name, it, kinds)
-    return items
-
-
-def _int(name: str, value: Any, lo: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
-        raise _param_error(name, f"{name} = {value!r} is invalid: expected an integer >= {lo}")
-    return int(value)
 
 
 class Batch:
@@ -126,8 +92,6 @@ class Batch:
         MissingDependencyError
             When xarray is not installed (``pip install 'damperx[xarray]'``).
         """
-        from .labelled import batch_dataset
-
         return batch_dataset(self, with_metrics=True)
 
     def replay(self, road: int) -> Run:
@@ -165,132 +129,10 @@ class Batch:
             ``mean -+ t(0.975, n-1) std / sqrt(n)`` with Student's t from scipy, or 1.96 when
             scipy is not installed; NaN for n < 2) and ``n`` (roads counted).
         """
-        from .compare import summary_table
-
         return summary_table(self.metrics)
 
     def __repr__(self) -> str:
         return f"Batch({self.n_roads} roads, {self.meta.get('controller')!r})"
-
-
-def divergence_text(diverged: Any) -> str | None:
-    """The message of a replay's ``diverged`` entry, or None for a road that did not."""
-    return None if not diverged else f"diverged at t = {diverged[0][1]:g} s: {diverged[0][2]}"
-
-
-def _batch_spec(
-    car: Any,
-    controller: Any,
-    road: Any,
-    n_roads: Any,
-    seed: Any,
-    speed: Any,
-    duration: Any,
-    dt: Any,
-    record: Sequence[str] | None,
-    decimate: Any,
-    warmup: Any,
-    seat: tuple[float, float],
-    lanes: Any,
-    first_road: Any,
-    actuator: Any,
-    sensor_noise: Any,
-    noise_seed: Any = None,
-    start: Any = None,
-    stacklevel: int = 3,
-) -> tuple[dict[str, Any], list[Any], list[Any], list[float], float]:
-    """The checked native spec of a batch (shared by :func:`batch` and random-road
-    :func:`damperx.simulate`), with the per-road cars, controllers, speeds and the warm-up.
-    Warns (at ``stacklevel`` of the caller's caller) when the statistics may not be stationary
-    or a run drives past its random road's length."""
-    n_roads = _int("n_roads", n_roads, 1)
-    seed = master_seed(seed)
-    first_road = _int("first_road", first_road, 0)
-    decimate = _int("decimate", decimate, 1)
-    lanes = _int("lanes", lanes, 1)
-    cars = _per_road("car", car, (Vehicle,), n_roads)
-    ctrls = _per_road("controller", controller, _CONTROLLERS, n_roads)
-    _expect("road", road, _ROADS)
-    speeds = speed if isinstance(speed, Sequence) else [speed]
-    speeds = [check_real("speed", s) for s in speeds]
-    if len(speeds) not in (1, n_roads):
-        raise _param_error("speed", f"speed: needs one value or n_roads = {n_roads}")
-    rec = list(record or [])
-    for q in rec:
-        if q not in RECORDABLE:
-            raise _param_error("record", f"record: {q!r} is not one of {sorted(RECORDABLE)}")
-    duration = check_real("duration", duration)
-    dt = check_real("dt", dt)
-    if warmup is None:
-        warmup = 1.0 if isinstance(road, ISO8608Road) else 0.0
-    warmup = check_real("warmup", warmup)
-    if isinstance(road, ProfileRoad):
-        road._check_extent(max(speeds) * (warmup + duration), stacklevel=5)
-    if isinstance(road, ISO8608Road):
-        if road.coherence == "isotropic" and road.track_width is None:
-            tracks = {c.track for c in cars}
-            if len(tracks) > 1:
-                raise _param_error(
-                    "track_width",
-                    "cars with different track widths share one random road: give "
-                    "ISO8608Road(track_width=...)",
-                )
-        road_native = road._spec(cars[0].track)
-    else:
-        road_native = road._to_native()
-    if actuator is not None:
-        _expect("actuator", actuator, (Actuator,))
-    if sensor_noise is not None:
-        _expect("sensor_noise", sensor_noise, (SensorNoise,))
-    if start is not None and start not in ("stationary", "rest"):
-        raise _param_error(
-            "start", f"start = {start!r} is invalid: expected 'stationary', 'rest' or None"
-        )
-    spec = {
-        "hardware": hardware_native(
-            actuator, sensor_noise, seed if noise_seed is None else master_seed(noise_seed, "noise_seed")
-        ),
-        "vehicles": [c._to_native() for c in cars],
-        "controllers": [c._to_native() for c in ctrls],
-        "speeds": speeds,
-        "road": road_native,
-        "seed": seed,
-        "n_roads": n_roads,
-        "first_road": first_road,
-        "duration": duration,
-        "dt": dt,
-        "warmup": warmup,
-        "start": "auto" if start is None else start,
-        "seat": (check_real("seat x", seat[0]), check_real("seat y", seat[1])),
-        "record": rec,
-        "decimate": decimate,
-        "lanes": lanes,
-    }
-    notes = _native.check_batch(spec)
-    spec["resolved_start"] = notes["start"]  # "rest", "stationary" or "mixed" (a sweep)
-    ns = notes["nonstationary"]
-    if ns is not None:
-        mode = f"{ns['frequency']:.3g} Hz" if ns["frequency"] > 0 else "non-oscillatory"
-        warnings.warn(
-            f"the statistics may not be stationary: {ns['reason']}, and the slowest "
-            f"closed-loop mode, {ns['mode']} (eigenvalue {ns['re']:.3g} {ns['im']:+.3g}j "
-            f"rad/s, {mode}), "
-            f"decays with time constant {ns['time_constant']:.3g} s, so up to "
-            f"{100 * ns['share']:.0f} % of the mean squares over the {duration:g} s window "
-            f"after the {warmup:g} s warm-up may be start-up transient; add damping, start "
-            "stationary (start=None or 'stationary'), or lengthen the warm-up",
-            NonStationaryWarning,
-            stacklevel=stacklevel,
-        )
-    if "road_length" in notes and notes["distance"] > notes["road_length"]:
-        warnings.warn(
-            f"a run drives {notes['distance']:.6g} m of road (rear axle from -wheelbase to the "
-            f"front's end) but each random road is {notes['road_length']:g} m long: beyond it the "
-            "road repeats its lines; give ISO8608Road(length=...) at least that",
-            RoadExtentWarning,
-            stacklevel=stacklevel,
-        )
-    return spec, cars, ctrls, speeds, warmup
 
 
 def batch(
@@ -436,7 +278,7 @@ def _run_batch(
     check, not a result (a sweep's up-front probes)."""
     if threads is not None:
         threads = _int("threads", threads, 1)
-    spec, cars, ctrls, speeds, warmup = _batch_spec(
+    spec, cars, ctrls, speeds, warmup = batch_spec(
         car, controller, road, n_roads, seed, speed, duration, dt, record, decimate, warmup,
         seat, lanes, first_road, actuator, sensor_noise, None, start, stacklevel,
     )  # fmt: skip

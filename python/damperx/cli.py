@@ -8,12 +8,21 @@ raised them (``DAMPERX_TRACEBACK=1`` shows the traceback instead); Ctrl-C exits 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
+
+from ._native import __version__
+from .controllers import LMFC, PD
+from .errors import DamperxError, ParameterError, require
+from .reproduce import reproduce
+from .study import (
+    EXAMPLE_STUDY, TABLE2, Study, config_help, evaluate, optimize, pareto, sweep,
+)  # fmt: skip
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import reproduce
-
     rows = reproduce(args.out)
     print(f"wrote figures and comparison table to {args.out}/")
     for r in rows:
@@ -25,8 +34,6 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from .sweep import EXAMPLE_STUDY, Study, sweep
-
     if args.example:
         print(EXAMPLE_STUDY, end="")
         return 0
@@ -37,14 +44,10 @@ def _sweep(args: argparse.Namespace) -> int:
     executor = None
     client = None
     if args.scheduler:
-        from .errors import require
-
         Client = require("dask.distributed", "dask", "damperx sweep --scheduler").Client
         client = Client(args.scheduler)
         executor = client.get_executor()
     elif args.workers:
-        from concurrent.futures import ProcessPoolExecutor
-
         executor = ProcessPoolExecutor(args.workers)
     try:
         res = sweep(study, store=args.store, executor=executor, progress=not args.no_progress)
@@ -64,11 +67,6 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _optimize(args: argparse.Namespace) -> int:
-    import tomllib
-
-    from .optimize import TABLE2, evaluate, optimize, pareto
-    from .sweep import Study
-
     with open(args.config, "rb") as f:
         raw = tomllib.load(f)
     opt = dict(raw.pop("optimize", {}))
@@ -111,23 +109,16 @@ def _optimize(args: argparse.Namespace) -> int:
 
 
 def _paper(kind: str) -> object:
-    from .controllers import LMFC, PD
-
     return LMFC() if kind == "lmfc" else PD()
 
 
 def _cli_error(key: str, msg: str) -> Exception:
-    from .errors import ParameterError
-
     err = ParameterError(f"{key}: {msg}")
     err.parameter = key
     return err
 
 
 def _parser() -> argparse.ArgumentParser:
-    from ._native import __version__
-    from .sweep import config_help
-
     parser = argparse.ArgumentParser(
         prog="damperx",
         description="damperx: active-suspension simulation. Errors print one line "
@@ -160,16 +151,12 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _one_line(e: BaseException) -> str:
-    from .errors import DamperxError
-
     text = " ".join(str(e).split()) or type(e).__name__
     # damperx's own errors read as sentences; anything else says what it is
     return text if isinstance(e, (DamperxError, OSError)) else f"{type(e).__name__}: {text}"
 
 
 def main(argv: list[str] | None = None) -> int:
-    import os
-
     parser = _parser()
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.command is None:

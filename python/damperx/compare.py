@@ -1,7 +1,5 @@
-"""Controllers side by side on the same roads: :func:`compare` and its :class:`Comparison`.
-
-Also the ensemble statistics behind :meth:`damperx.Batch.summary`.
-"""
+"""Controllers side by side on the same roads: :func:`compare` and its :class:`Comparison`
+(the statistics are :mod:`damperx.summary`'s). pandas is imported when a table is made."""
 
 from __future__ import annotations
 
@@ -12,9 +10,11 @@ import numpy as np
 
 from .errors import ParameterError
 from .seeding import master_seed
+from .batch import batch
+from .summary import NOT_METRICS, column_stats
 from .units import label, metric_unit
 
-__all__ = ["compare", "Comparison", "DEFAULT_METRICS", "summary_table"]
+__all__ = ["compare", "Comparison", "DEFAULT_METRICS"]
 
 #: Metrics :meth:`Comparison.table` shows by default: comfort first, then road holding,
 #: packaging and actuator effort.
@@ -34,79 +34,11 @@ DEFAULT_METRICS = (
     "power_mean",
 )
 
-# Columns of batch.metrics that are not statistics of a road (labels, flags, band index).
-_NOT_METRICS = {"comfort", "comfort_level", "diverged", "divergence"}
-
 
 def _error(name: str, msg: str) -> ParameterError:
     err = ParameterError(msg)
     err.parameter = name
     return err
-
-
-def _t975(dof: np.ndarray) -> np.ndarray:
-    """Two-sided 95 % critical value: Student's t with ``dof`` degrees of freedom (scipy), or
-    the normal 1.96 when scipy is not installed. NaN where ``dof < 1``."""
-    dof = np.asarray(dof, dtype=np.float64)
-    try:
-        from scipy import stats
-    except ImportError:  # pragma: no cover - scipy is a test dependency
-        crit = np.full(dof.shape, 1.959963984540054)
-    else:
-        crit = stats.t.ppf(0.975, np.maximum(dof, 1.0))
-    return np.where(dof >= 1, crit, np.nan)
-
-
-def _stats(values: np.ndarray) -> dict[str, np.ndarray]:
-    """Column statistics of a 2-D array (rows = roads), NaNs ignored per column."""
-    v = np.asarray(values, dtype=np.float64)
-    finite = np.isfinite(v)
-    n = finite.sum(axis=0)
-    out: dict[str, np.ndarray] = {}
-    with np.errstate(invalid="ignore", divide="ignore"):
-        masked = np.where(finite, v, 0.0)
-        mean = np.where(n > 0, masked.sum(axis=0) / np.maximum(n, 1), np.nan)
-        dev = np.where(finite, v - mean, 0.0)
-        std = np.where(n > 1, np.sqrt((dev * dev).sum(axis=0) / np.maximum(n - 1, 1)), np.nan)
-        half = _t975(n - 1) * std / np.sqrt(np.maximum(n, 1))
-    pct = {}
-    for q, name in ((5, "p5"), (50, "p50"), (95, "p95")):
-        col = np.full(v.shape[1], np.nan)
-        for j in range(v.shape[1]):
-            if n[j] > 0:
-                col[j] = np.percentile(v[finite[:, j], j], q)
-        pct[name] = col
-    out["mean"] = mean
-    out["std"] = std
-    out.update(pct)
-    out["ci95_low"] = mean - half
-    out["ci95_high"] = mean + half
-    out["n"] = n
-    return out
-
-
-def summary_table(frame: Any) -> Any:
-    """Ensemble statistics of every numeric metric column of a ``batch.metrics`` frame.
-
-    Diverged rows are dropped; within a column, non-finite values are ignored (and not
-    counted in ``n``). See :meth:`damperx.Batch.summary`.
-    """
-    import pandas as pd
-
-    df = frame
-    if "diverged" in df.columns:
-        df = df[~df["diverged"].astype(bool)]
-    cols = [
-        c
-        for c in df.columns
-        if c not in _NOT_METRICS
-        and pd.api.types.is_numeric_dtype(df[c])
-        and not pd.api.types.is_bool_dtype(df[c])
-    ]
-    st = _stats(df[cols].to_numpy(dtype=np.float64).reshape(len(df), len(cols)))
-    out = pd.DataFrame(st, index=pd.Index(cols, name="metric"))
-    out["n"] = out["n"].astype(int)
-    return label(out, cols)  # rows are metrics: attrs["units"] is metric -> unit
 
 
 class Comparison:
@@ -134,7 +66,7 @@ class Comparison:
 
     def _metric(self, param: str, metric: Any) -> str:
         cols = self.metrics[self.names[0]].columns
-        ok = isinstance(metric, str) and metric in cols and metric not in _NOT_METRICS
+        ok = isinstance(metric, str) and metric in cols and metric not in NOT_METRICS
         if not ok:
             raise _error(
                 param,
@@ -236,7 +168,7 @@ class Comparison:
             for name in self.names:
                 b = self.metrics[name][m].to_numpy(dtype=np.float64)[ok]
                 with np.errstate(divide="ignore", invalid="ignore"):
-                    d = _stats((b - a)[:, None])
+                    d = column_stats((b - a)[:, None])
                     ratio = float(np.mean(b / a)) if n else np.nan
                 mean = float(np.mean(b)) if n else np.nan
                 rows.append(
@@ -298,8 +230,6 @@ def compare(
         ``controllers`` not a non-empty mapping with string keys; anything
         :func:`damperx.batch` refuses.
     """
-    from .batch import batch
-
     if not isinstance(controllers, Mapping) or len(controllers) == 0:
         raise _error("controllers", "controllers: needs a non-empty dict of name -> controller")
     for k in controllers:

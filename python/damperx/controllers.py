@@ -1,4 +1,5 @@
-"""Controllers: passive, PD (paper eq. 20-22) and LMFC-PD (eq. 26-27), plus the demand input."""
+"""Controllers: passive, PD (paper eq. 20-22) and LMFC-PD (eq. 26-27), plus the demand input.
+scipy is imported by :func:`lqr` when it designs."""
 
 from __future__ import annotations
 
@@ -10,9 +11,7 @@ import numpy as np
 from . import _native
 from .checks import NativeHandle
 from .errors import ParameterError, check_real
-
-#: The 14 plant states in MODEL.md's order, as the engine names them.
-STATE_NAMES: tuple[str, ...] = tuple(_native.STATE_NAMES)
+from .facts import STATE_NAMES
 
 __all__ = ["Passive", "PD", "LMFC", "Skyhook", "StateFeedback", "lqr", "Reference", "Controller"]
 

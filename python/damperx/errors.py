@@ -7,6 +7,8 @@ offending input (or ``None``).
 
 from __future__ import annotations
 
+import importlib
+import numbers
 from typing import Any
 
 __all__ = [
@@ -80,8 +82,6 @@ class MissingDependencyError(DamperxError, ImportError):
 
 def require(module: str, extra: str, what: str) -> Any:
     """``module`` imported, or :class:`MissingDependencyError` naming the extra to install."""
-    import importlib
-
     try:
         return importlib.import_module(module)
     except ImportError:
@@ -99,8 +99,6 @@ def param_error(name: str, msg: str) -> ParameterError:
 
 def check_real(name: str, value: object) -> float:
     """``value`` as a float, refusing bools, strings and other non-numbers by name."""
-    import numbers
-
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         err = ParameterError(f"{name} = {value!r} is invalid: expected a real number")
         err.parameter = name

@@ -6,10 +6,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from . import _native
 from .errors import check_real
 
-__all__ = ["Actuator", "SensorNoise", "hardware_native"]
+__all__ = ["Actuator", "SensorNoise"]
 
 
 @dataclass(frozen=True)
@@ -104,27 +106,9 @@ class SensorNoise:
     def psd(self, f: Any) -> Any:
         """One-sided PSD ``G(f)`` of each channel at ``f`` Hz: array of shape ``(..., 6)`` in
         the order heave, heave_rate, pitch, pitch_rate, roll, roll_rate (unit^2/Hz)."""
-        import numpy as np
-
         f = np.asarray(f, dtype=float)[..., None]
         rms = np.asarray(self._std())
         g0 = 2 * np.sqrt(2) * rms**2 / (np.pi * self.bandwidth)
         return g0 / (1 + (f / self.bandwidth) ** 4)
 
 
-def hardware_native(
-    actuator: Actuator | None, noise: SensorNoise | None, noise_seed: int = 0
-) -> dict[str, Any] | None:
-    """The binding's hardware spec, or None for the ideal case."""
-    if actuator is None and noise is None:
-        return None
-    return {
-        "actuator": None if actuator is None else actuator._spec(),
-        "sensor_noise": None if noise is None else noise._spec(_seed(noise_seed)),
-    }
-
-
-def _seed(value: object) -> int:
-    from .seeding import master_seed
-
-    return master_seed(value, "noise_seed")

@@ -18,6 +18,7 @@ import numpy as np
 
 from . import _native
 from .errors import ParameterError, check_real
+from .facts import COMFORT_BAND_EDGES, COMFORT_LABELS, K_PITCH, K_ROLL, WEIGHTINGS
 
 __all__ = [
     "WEIGHTINGS",
@@ -32,16 +33,11 @@ __all__ = [
     "vibration_total",
 ]
 
-#: The weighting names accepted everywhere.
-WEIGHTINGS = ("Wk", "Wd", "We", "Wf")
-#: Multiplying factor for pitch acceleration in the vibration total value, m/rad.
-K_PITCH = 0.4
-#: Multiplying factor for roll acceleration in the vibration total value, m/rad.
-K_ROLL = 0.63
-#: Edges (m/s^2) between the comfort bands of :func:`comfort_reaction`.
-BAND_EDGES = (0.315, 0.63, 1.0, 1.6, 2.5)
-#: The Annex C labels, mildest first (band ``i`` lies below ``BAND_EDGES[i]``).
-LABELS = tuple(_native.comfort_labels())
+#: The Annex C band edges (m/s^2) of :func:`comfort_reaction` and the bands' labels, mildest
+#: first (band ``i`` lies below ``BAND_EDGES[i]``); ``WEIGHTINGS``, ``K_PITCH`` and ``K_ROLL``
+#: (m/rad) are the engine's too (:mod:`damperx.facts`).
+BAND_EDGES = COMFORT_BAND_EDGES
+LABELS = COMFORT_LABELS
 
 
 def _error(name: str, msg: str) -> ParameterError:

@@ -20,21 +20,19 @@ import numpy as np
 from collections.abc import Iterator, Mapping
 
 from .errors import param_error, require
+from .facts import CORNERS, STATE_NAMES, STATE_UNITS
 
 __all__ = ["Traces", "CORNERS", "state_units", "dataset", "batch_dataset"]
 
-CORNERS = ("fl", "fr", "rl", "rr")
 _MODES = ("heave", "pitch", "roll")
 
 
+_STATE_UNITS = dict(zip(STATE_NAMES, STATE_UNITS))
+
+
 def state_units(names: tuple[str, ...]) -> list[str]:
-    """Units of the plant states: angles (pitch, roll) in rad, displacements in m, and their
-    rates per second."""
-    out = []
-    for n in names:
-        base = "rad" if n.split("_")[0] in ("pitch", "roll") else "m"
-        out.append(base + ("/s" if n.endswith("_rate") else ""))
-    return out
+    """Units of the plant states ``names`` (the engine's: m, m/s, rad, rad/s)."""
+    return [_STATE_UNITS[n] for n in names]
 
 
 #: Recordable quantity -> (variable name(s), dims after road/time, unit(s), long name).
@@ -116,8 +114,6 @@ def attrs_of(meta: dict[str, Any]) -> dict[str, Any]:
 def batch_dataset(b: Any, with_metrics: bool) -> Any:
     """The Dataset of a :class:`damperx.Batch`: its traces, and its metrics columns as
     variables along ``road`` when ``with_metrics``."""
-    from .run import STATE_NAMES
-
     keep = ("controller", "road", "seed", "speed", "duration", "dt", "warmup", "seat",
             "actuator", "sensor_noise")  # fmt: skip
     attrs = attrs_of({k: b.meta.get(k) for k in keep})

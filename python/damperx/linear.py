@@ -4,12 +4,14 @@ Everything here is small numpy algebra on the matrices the engine exports
 (:func:`state_space`): output matrices for named quantities, frequency responses to a
 two-track road with the exact wheelbase delay, closed-loop modes, and the exact stationary
 RMS of every output on an ISO 8608 road (a spectral integral, no simulation). Any controller
-the engine linearises works unchanged, since only ``state_space`` is asked.
+the engine linearises works unchanged, since only ``state_space`` is asked. pandas and
+matplotlib are imported when a table or a figure is made (``import damperx`` stays light).
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -21,6 +23,7 @@ from .controllers import LMFC, PD, Controller, Passive
 from .errors import check_real
 from .errors import param_error as _param_error
 from .roads import ISO8608Road
+from .facts import CORNERS, DEFAULT_SEAT, INPUT_NAMES, ISO8608_CLASSES, ISO8608_N0, K_PITCH, K_ROLL, STATE_NAMES
 from .vehicle import Vehicle
 
 __all__ = [
@@ -41,40 +44,18 @@ __all__ = [
     "plot_frequency_response",
 ]
 
-INPUT_NAMES = (
-    "zr_fl",
-    "zr_fr",
-    "zr_rl",
-    "zr_rr",
-    "dzr_fl",
-    "dzr_fr",
-    "dzr_rl",
-    "dzr_rr",
-    "r_heave",
-    "r_pitch",
-    "r_roll",
-    "dr_heave",
-    "dr_pitch",
-    "dr_roll",
-)
-
-_CORNERS = ("fl", "fr", "rl", "rr")
-_N_PLANT = 14
+_N_PLANT = len(STATE_NAMES)
 _N_INPUT = len(INPUT_NAMES)
 
 #: Every output :func:`outputs` builds, in order, with its unit (per unit of the input).
 OUTPUT_NAMES = (
     ("heave", "pitch", "roll", "heave_accel", "pitch_accel", "roll_accel", "seat_accel")
-    + tuple(f"travel_{c}" for c in _CORNERS)
-    + tuple(f"tire_load_{c}" for c in _CORNERS)
-    + tuple(f"force_{c}" for c in _CORNERS)
+    + tuple(f"travel_{c}" for c in CORNERS)
+    + tuple(f"tire_load_{c}" for c in CORNERS)
+    + tuple(f"force_{c}" for c in CORNERS)
 )
 _UNITS = ("m", "rad", "rad", "m/s^2", "rad/s^2", "rad/s^2", "m/s^2") + ("m",) * 4 + ("N",) * 8
 
-try:  # ISO 2631-1 multiplying factors for rotational seat vibration, m/rad
-    from .iso2631 import K_PITCH as _K_PITCH, K_ROLL as _K_ROLL
-except ImportError:  # pragma: no cover - older tree without the module (src/comfort.rs values)
-    _K_PITCH, _K_ROLL = 0.4, 0.63
 #: Damping ratio below which a mode is flagged weakly damped.
 WEAK_DAMPING = 0.05
 
@@ -173,7 +154,7 @@ class Outputs:
 
 
 def outputs(
-    car: Vehicle, controller: Controller, seat: tuple[float, float] = (0.2, 0.37)
+    car: Vehicle, controller: Controller, seat: tuple[float, float] = DEFAULT_SEAT
 ) -> Outputs:
     """Output matrices for the named quantities of the closed loop.
 
@@ -302,7 +283,7 @@ def frequency_response(
     speed: float,
     excitation: Any = "symmetric",
     outputs: Sequence[str] | None = None,
-    seat: tuple[float, float] = (0.2, 0.37),
+    seat: tuple[float, float] = DEFAULT_SEAT,
 ) -> Any:
     """Transmissibility from a two-track road height to each output.
 
@@ -448,8 +429,6 @@ def interpolation_gain(n: Any, dx: float) -> np.ndarray:
 def batch_grid_dx(speed: float, dt: float, road: ISO8608Road) -> float:
     """Deprecated: the road grid no longer depends on speed or step; use
     :attr:`ISO8608Road.grid_dx`."""
-    import warnings
-
     warnings.warn("batch_grid_dx is deprecated: use ISO8608Road.grid_dx (the grid is the "
                   "road's own)", DeprecationWarning, stacklevel=2)  # fmt: skip
     _positive("speed", speed)
@@ -475,12 +454,8 @@ def _coherency(road: ISO8608Road, n: np.ndarray, width: float) -> np.ndarray:
 
 def _weighting(name: str, f: np.ndarray) -> np.ndarray:
     """|W(f)|^2 of an ISO 2631-1 weighting (the engine's exact analog response)."""
-    try:
-        from .iso2631 import weighting
-    except ImportError:  # pragma: no cover - older tree without the module
-        re, im = _native.weighting_response(name, np.ascontiguousarray(f, dtype=float))
-        return np.asarray(re) ** 2 + np.asarray(im) ** 2
-    return np.abs(weighting(name, f)) ** 2
+    re, im = _native.weighting_response(name, np.ascontiguousarray(f, dtype=float))
+    return np.asarray(re) ** 2 + np.asarray(im) ** 2
 
 
 _GL = {k: np.polynomial.legendre.leggauss(k) for k in (4, 8)}
@@ -565,7 +540,7 @@ class RandomResponse:
         out = {}
         for name, value in self.rms.items():
             head, _, corner = name.rpartition("_")
-            if corner in _CORNERS:
+            if corner in CORNERS:
                 out[f"{head}_rms_{corner}"] = value
             elif name != "seat_accel":
                 out[f"{name}_rms"] = value
@@ -581,7 +556,7 @@ def random_response(
     outputs: Sequence[str] | None = None,
     f_max: float | None = None,
     grid_dx: float | None = None,
-    seat: tuple[float, float] = (0.2, 0.37),
+    seat: tuple[float, float] = DEFAULT_SEAT,
     interpolated: bool = True,
 ) -> RandomResponse:
     """Exact stationary RMS of each output on an ISO 8608 two-track road (no simulation).
@@ -679,7 +654,7 @@ def random_response(
                                           np.ndarray, np.ndarray]:
         f, wq = _nodes(ends, order)
         n = f / v
-        G = road_gd_n0(road) * (n / 0.1) ** (-road.waviness) / v
+        G = road_gd_n0(road) * (n / ISO8608_N0) ** (-road.waviness) / v
         if dx is not None:
             G = G * interpolation_gain(n, dx)
         rho = _coherency(road, n, width)
@@ -709,7 +684,7 @@ def random_response(
     )
     if len(wchan) == 3:
         weighted["vibration_total"] = math.sqrt(
-            wms8[0] + (_K_PITCH**2) * wms8[1] + (_K_ROLL**2) * wms8[2]
+            wms8[0] + (K_PITCH**2) * wms8[1] + (K_ROLL**2) * wms8[2]
         )
     psd = pd.DataFrame(S[order], index=pd.Index(f[order], name="f_hz"), columns=list(out.names))
     return RandomResponse(rms, weighted, err, f[order], wq[order], psd, G[order], rho[order])
@@ -717,10 +692,9 @@ def random_response(
 
 def road_gd_n0(road: ISO8608Road) -> float:
     """Class geometric mean ``Gd(n0)`` of an ISO 8608 road, m^3 (A: 16e-6, x4 per class)."""
-    idx = "ABCDEFGH".find(road.road_class)
-    if idx < 0 or len(road.road_class) != 1:
+    if road.road_class not in ISO8608_CLASSES:
         raise _param_error("road_class", f"road_class = {road.road_class!r}: expected A-H")
-    return 16e-6 * 4.0**idx
+    return ISO8608_CLASSES[road.road_class]
 
 
 # --------------------------------------------------------------------------------------------
@@ -736,7 +710,7 @@ def plot_frequency_response(
     excitation: Any = "symmetric",
     f: Any = None,
     phase: bool = False,
-    seat: tuple[float, float] = (0.2, 0.37),
+    seat: tuple[float, float] = DEFAULT_SEAT,
 ) -> Any:
     """Magnitude (and optionally phase) of :func:`frequency_response` for several controllers.
 

@@ -8,6 +8,8 @@ figure state and any backend), returns it, and saves it as PNG when ``path`` is 
 * :func:`comfort_distribution`: histogram and empirical CDF of a metric across an ensemble,
   with the ISO 2631-1 comfort band edges marked.
 * :func:`traces`: time traces of one run (e.g. a replayed road).
+
+matplotlib and pandas are imported when a figure is made (``import damperx`` stays light).
 """
 
 from __future__ import annotations
@@ -19,11 +21,14 @@ from typing import Any
 import numpy as np
 
 from . import iso2631
+from .batch import Batch
+from .compare import Comparison
 from .errors import ParameterError
+from .facts import CORNERS, DEFAULT_SEAT, STATE_NAMES
+from .run import Run
 
 __all__ = ["seat_psd", "comfort_distribution", "traces", "welch"]
 
-_DEFAULT_SEAT = (0.2, 0.37)
 _LABEL_COLUMNS = ("comfort", "divergence", "diverged")
 _MS2_COLUMNS = ("vibration_total", "seat_aw", "seat_mtvv", "seat_peak")
 _DEFAULT_TRACES = ("road", "seat_accel", "heave", "pitch", "roll", "forces", "suspension_travel")
@@ -50,20 +55,14 @@ def _save(fig: Any, path: str | Path | None) -> Any:
 
 
 def _is_run(obj: Any) -> bool:
-    from .run import Run
-
     return isinstance(obj, Run)
 
 
 def _is_batch(obj: Any) -> bool:
-    from .batch import Batch
-
     return isinstance(obj, Batch)
 
 
 def _is_comparison(obj: Any) -> bool:
-    from .compare import Comparison
-
     return isinstance(obj, Comparison)
 
 
@@ -136,7 +135,7 @@ def _seat_signal(body_accel: np.ndarray, seat: tuple[float, float]) -> np.ndarra
 
 
 def _run_seat(run: Any, seat: Any, warmup: Any) -> tuple[list[np.ndarray], float]:
-    s = run.meta.get("seat", _DEFAULT_SEAT) if seat is None else seat
+    s = run.meta.get("seat", DEFAULT_SEAT) if seat is None else seat
     w = run.meta.get("warmup", 0.0) if warmup is None else warmup
     dt = float(run.meta["dt"])
     sig = _seat_signal(np.asarray(run.body_accel), s)
@@ -382,10 +381,8 @@ _CORNER_ARRAYS = ("forces", "road", "suspension_travel", "tire_force", "wheels")
 
 
 def _quantity(run: Any, q: str, seat: Any) -> tuple[np.ndarray, list[str]]:
-    from .run import CORNERS, STATE_NAMES
-
     if q in ("seat_accel", "seat_accel_wk"):
-        s = run.meta.get("seat", _DEFAULT_SEAT) if seat is None else seat
+        s = run.meta.get("seat", DEFAULT_SEAT) if seat is None else seat
         sig = _seat_signal(np.asarray(run.body_accel), s)
         if q == "seat_accel_wk":
             sig = iso2631.apply(sig, 1.0 / float(run.meta["dt"]), "Wk")

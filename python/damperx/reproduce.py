@@ -2,19 +2,24 @@
 
 Road dimensions are not given in the paper's text; damperx uses a 5 cm trapezoidal bump
 (0.5 m ramps, 1 m top, starting 2 m ahead) and a 5 cm, 20 m sinusoidal two-track road with
-the right track lagging 90 degrees, both at the paper's 20 m/s (rear delay L/v = 0.155 s).
+the right track lagging 90 degrees, both at the paper's 20 m/s (rear delay L/v = 0.155 s). matplotlib is imported when the
+figures are drawn.
 """
 
 from __future__ import annotations
 
 import csv
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .batch import batch
 from .controllers import LMFC, PD
-from .roads import BumpRoad, SineRoad
+from .errors import ModelValidityWarning, NonStationaryWarning
+from .linear import random_response
+from .roads import BumpRoad, ISO8608Road, SineRoad
 from .run import CORNERS, Run, simulate
 from .vehicle import Vehicle
 
@@ -189,14 +194,7 @@ def reproduce(out: str | Path = "reproduce_out") -> list[dict[str, object]]:
 def _plot_stationarity(path: Path, n_roads: int = 48) -> None:
     """Mean seat a_w of the paper's car with Table 2 LMFC on class C roads at 20 m/s against
     the measured window, started at rest and stationary, with the exact stationary value."""
-    import warnings
-
     import matplotlib.pyplot as plt
-
-    from .batch import batch
-    from .errors import ModelValidityWarning, NonStationaryWarning
-    from .linear import random_response
-    from .roads import ISO8608Road
 
     car, ctrl = Vehicle(), LMFC()
     road = ISO8608Road("C", length=3000.0)

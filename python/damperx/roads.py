@@ -10,7 +10,11 @@ import numpy as np
 
 from . import _native
 from .checks import NativeHandle
+from .crg import read_crg
 from .errors import ParameterError, check_real, param_error
+from .facts import ISO8608_DEFAULT_N_MAX, ISO8608_DEFAULT_N_MIN, ISO8608_DEFAULT_WAVINESS
+# Roughness of measured profiles (numpy/scipy statistics, in their own module), shown here.
+from .roughness import ISO8608Fit, fit_iso8608, iri
 
 __all__ = [
     "FlatRoad", "SineRoad", "BumpRoad", "ProfileRoad", "RoadExtentWarning", "ISO8608Road",
@@ -187,8 +191,6 @@ class ProfileRoad(_FixedRoad):
             A malformed file (naming the file and line), tracks outside the surface (naming
             ``offset``), bad ``track`` or ``missing``.
         """
-        from .crg import read_crg
-
         offset, track = check_real("offset", offset), check_real("track", track)
         if not (np.isfinite(offset) and np.isfinite(track) and track > 0):
             raise param_error("track" if np.isfinite(offset) else "offset",
@@ -294,16 +296,14 @@ class ISO8608Road:
     """
 
     road_class: str = "C"
-    waviness: float = 2.0
-    n_min: float = 0.011
-    n_max: float = 2.83
+    waviness: float = ISO8608_DEFAULT_WAVINESS
+    n_min: float = ISO8608_DEFAULT_N_MIN
+    n_max: float = ISO8608_DEFAULT_N_MAX
     coherence: str = "isotropic"
     track_width: float | None = None
     length: float = _native.DEFAULT_ROAD_LENGTH
 
     def __post_init__(self) -> None:
-        from .errors import ParameterError
-
         if not isinstance(self.road_class, str):
             err = ParameterError(f"road_class = {self.road_class!r} is invalid: expected A-H")
             err.parameter = "road_class"
@@ -343,6 +343,3 @@ class ISO8608Road:
             "length": self.length,
         }
 
-
-# Roughness of measured profiles (pure numpy/scipy statistics, in their own module).
-from .roughness import ISO8608Fit, fit_iso8608, iri  # noqa: E402

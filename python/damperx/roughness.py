@@ -29,8 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from . import _native
 from .errors import param_error
+from .facts import ISO8608_CLASSES, ISO8608_DEFAULT_N_MAX, ISO8608_DEFAULT_N_MIN, ISO8608_N0
 
 __all__ = ["iri", "fit_iso8608", "ISO8608Fit", "GOLDEN_CAR", "IRI_SPEED", "IRI_BASE_LENGTH"]
 
@@ -155,16 +155,16 @@ class ISO8608Fit:
 
     def model(self, n: Any) -> np.ndarray:
         """The fitted PSD ``Gd(n0) (n / n0)^-w`` at ``n`` (cycle/m), m^3."""
-        return self.gd_n0 * (np.asarray(n, dtype=np.float64) / _native.ISO8608_N0) ** -self.waviness
+        return self.gd_n0 * (np.asarray(n, dtype=np.float64) / ISO8608_N0) ** -self.waviness
 
 
 def iso8608_class(gd_n0: float) -> str:
     """The ISO 8608 class whose range (half to twice its geometric mean) holds ``gd_n0``;
     "A" below, "H" above the table."""
-    for name, g in _native.ISO8608_CLASSES:
+    for name, g in ISO8608_CLASSES.items():
         if gd_n0 < 2.0 * g:
             return str(name)
-    return str(_native.ISO8608_CLASSES[-1][0])
+    return list(ISO8608_CLASSES)[-1]
 
 
 def fit_iso8608(
@@ -209,13 +209,13 @@ def fit_iso8608(
     nperseg = int(seg / dx)
     n, G = signal.welch(z, fs=1.0 / dx, window="hann", nperseg=nperseg, noverlap=nperseg // 2,
                         detrend="linear", scaling="density")  # fmt: skip
-    lo_default = max(0.011, 4.0 / (nperseg * dx))
-    hi_default = min(2.83, 0.25 / dx)
+    lo_default = max(ISO8608_DEFAULT_N_MIN, 4.0 / (nperseg * dx))
+    hi_default = min(ISO8608_DEFAULT_N_MAX, 0.25 / dx)
     lo, hi = band if band is not None else (lo_default, hi_default)
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi <= 0.5 / dx):
         raise param_error("band", f"band = {band!r} is invalid: expected 0 < low < high <= "
                                   f"{0.5 / dx:g} cycle/m (the Nyquist frequency)")  # fmt: skip
-    n0 = _native.ISO8608_N0
+    n0 = ISO8608_N0
     # third-octave bands centred on n0 * 2^(k/3)
     k = np.arange(np.ceil(3 * np.log2(lo / n0)), np.floor(3 * np.log2(hi / n0)) + 1)
     centres = n0 * 2.0 ** (k / 3.0)

@@ -1,4 +1,5 @@
-"""Single runs: :func:`simulate` and the :class:`Run` it returns."""
+"""Single runs: :func:`simulate` and the :class:`Run` it returns. pandas is imported when a
+table is asked for (``import damperx`` stays light)."""
 
 from __future__ import annotations
 
@@ -9,27 +10,19 @@ import numpy as np
 
 from . import _native
 from .controllers import LMFC, PD, Controller, Passive, Reference, Skyhook, StateFeedback
-from .hardware import Actuator, SensorNoise, hardware_native
+from .hardware import Actuator, SensorNoise
 from .errors import DivergenceError, ModelValidityWarning, ParameterError, check_real, param_error
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
+from .facts import CORNERS, DEFAULT_SEAT, STATE_NAMES
+from .labelled import attrs_of, dataset, state_units
 from .seeding import SeedLike
+from .spec import _expect, _int, batch_spec, divergence_text, hardware_native
 from .vehicle import Vehicle
 
 __all__ = ["simulate", "Run", "STATE_NAMES", "CORNERS"]
 
-#: The 14 plant states in MODEL.md's order (m, m/s, rad, rad/s), as the engine names them.
-STATE_NAMES: tuple[str, ...] = tuple(_native.STATE_NAMES)
-CORNERS = ("fl", "fr", "rl", "rr")
 
 Road = FlatRoad | SineRoad | BumpRoad | ProfileRoad | ISO8608Road
-
-
-def _expect(name: str, value: object, kinds: tuple[type, ...]) -> None:
-    if not isinstance(value, kinds):
-        allowed = ", ".join(k.__name__ for k in kinds)
-        err = ParameterError(f"{name} must be one of {allowed}, got {type(value).__name__}")
-        err.parameter = name
-        raise err
 
 
 class Run:
@@ -109,8 +102,6 @@ class Run:
             cols[f"road_{c}"] = self.road[:, i]
             cols[f"travel_{c}"] = self.suspension_travel[:, i]
             cols[f"tire_force_{c}"] = self.tire_force[:, i]
-        from .labelled import state_units
-
         df = pd.DataFrame(cols, index=pd.Index(self.t, name="t"))
         units = dict(zip(STATE_NAMES, state_units(STATE_NAMES)))
         for j, name in enumerate(("heave", "pitch", "roll")):
@@ -134,8 +125,6 @@ class Run:
         MissingDependencyError
             When xarray is not installed (``pip install 'damperx[xarray]'``).
         """
-        from .labelled import attrs_of, dataset
-
         arrays = {q: getattr(self, q) for q in ("states", "forces", "road", "body_accel",
                                                  "suspension_travel", "tire_force",
                                                  "reference_model") if hasattr(self, q)}  # fmt: skip
@@ -186,7 +175,7 @@ class Run:
             ``seat`` not two finite numbers; ``warmup`` negative or non-finite.
         """
         if seat is None:
-            seat = self.meta.get("seat", (0.2, 0.37))
+            seat = self.meta.get("seat", DEFAULT_SEAT)
         if warmup is None:
             warmup = self.meta.get("warmup", 0.0)
         try:
@@ -404,8 +393,6 @@ def _random_road_run(
 ) -> Run:
     """One generated road, run through the batch engine's replay (the road generator lives
     there), so it is bit-identical to that road's row of a batch."""
-    from .batch import DEFAULT_SEAT, _batch_spec, _int, divergence_text
-
     road_index = _int("road_index", road_index, 0)
 
     for name, value in (("reference", reference), ("initial_state", initial_state)):
@@ -416,7 +403,7 @@ def _random_road_run(
                 "or stationary, with no demand); use a ProfileRoad of the generated tracks "
                 "instead",
             )
-    spec, *_ = _batch_spec(vehicle, controller, road, 1, seed, speed, duration, dt,
+    spec, *_ = batch_spec(vehicle, controller, road, 1, seed, speed, duration, dt,
                            [], 1, 0.0, DEFAULT_SEAT, 1, road_index, actuator,
                            sensor_noise, noise_seed, start, 4)  # fmt: skip
     data = _native.replay(spec, 0)

@@ -12,7 +12,7 @@ Every metrics frame damperx returns also carries its units in ``frame.attrs["uni
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from typing import Any
 
 from . import _native

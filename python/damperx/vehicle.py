@@ -11,11 +11,10 @@ from typing import Any
 from . import _native
 from .checks import NativeHandle
 from .errors import check_real, param_error
+from .facts import TYRE_MODELS
 
 __all__ = ["Vehicle", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS"]
 
-#: Tyre models ``Vehicle(tyre=...)`` accepts, as the engine names them.
-TYRE_MODELS: tuple[str, ...] = tuple(_native.TYRE_MODELS)
 #: Default bump-stop stiffness, N/m: ten times the paper's rear spring, far stiffer than the
 #: spring but softer than the tyre (see ``Vehicle``).
 DEFAULT_BUMP_STOP_STIFFNESS: float = float(_native.DEFAULT_BUMP_STOP_STIFFNESS)

@@ -3,7 +3,9 @@
 
 use damperx::{
     actuator::SensorNoise,
-    ensemble, iso8608 as iso, linear, road,
+    comfort::{self, Weighting},
+    ensemble::{self, Quantity},
+    iso8608 as iso, linear, metrics, road,
     vehicle::{self, TyreModel},
 };
 use pyo3::prelude::*;
@@ -12,6 +14,24 @@ use pyo3::prelude::*;
 pub fn add(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("STATE_NAMES", vehicle::STATE_NAMES.to_vec())?;
+    m.add("STATE_UNITS", vehicle::STATE_UNITS.to_vec())?;
+    m.add("CORNERS", metrics::CORNERS.to_vec())?;
+    m.add("INPUT_NAMES", linear::INPUT_NAMES.to_vec())?;
+    m.add("DEFAULT_SEAT", metrics::DEFAULT_SEAT)?;
+    m.add(
+        "RECORDABLE",
+        Quantity::ALL
+            .iter()
+            .map(|q| (q.name(), q.width()))
+            .collect::<Vec<_>>(),
+    )?;
+    m.add(
+        "WEIGHTINGS",
+        Weighting::ALL.iter().map(|w| w.name()).collect::<Vec<_>>(),
+    )?;
+    m.add("K_PITCH", comfort::K_PITCH)?;
+    m.add("K_ROLL", comfort::K_ROLL)?;
+    m.add("COMFORT_BAND_EDGES", comfort::COMFORT_BAND_EDGES.to_vec())?;
     m.add("DEFAULT_ROAD_LENGTH", iso::DEFAULT_ROAD_LENGTH)?;
     m.add("GRID_PER_WAVELENGTH", iso::GRID_PER_WAVELENGTH)?;
     m.add("NONSTATIONARY_SHARE", ensemble::NONSTATIONARY_SHARE)?;
@@ -31,5 +51,8 @@ pub fn add(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .collect::<Vec<_>>(),
     )?;
     m.add("ISO8608_N0", iso::N0)?;
+    m.add("ISO8608_DEFAULT_WAVINESS", iso::DEFAULT_WAVINESS)?;
+    m.add("ISO8608_DEFAULT_N_MIN", iso::DEFAULT_N_MIN)?;
+    m.add("ISO8608_DEFAULT_N_MAX", iso::DEFAULT_N_MAX)?;
     Ok(())
 }

@@ -35,7 +35,8 @@ from scipy.linalg import expm
 
 import damperx
 from damperx import _native
-from damperx.hardware import Actuator, hardware_native
+from damperx.hardware import Actuator
+from damperx.spec import hardware_native
 
 SPEED = 20.0
 BUMP = damperx.BumpRoad(height=0.05, ramp=0.5, top=1.0, start=2.0)

@@ -16,9 +16,9 @@ from pathlib import Path
 import pytest
 
 import damperx
-import damperx.sweep
+import damperx.study.schema
 
-sweep_mod = sys.modules["damperx.sweep"]
+sweep_mod = damperx.study.schema
 
 ROOT = Path(__file__).resolve().parents[2]
 

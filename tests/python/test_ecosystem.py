@@ -231,7 +231,7 @@ def test_store_summary_equals_a_numpy_loop():
     # former implementation), on a table with NaN, inf and diverged rows, and a missing point
     import pyarrow as pa
 
-    from damperx.store import summarise
+    from damperx.study.store import summarise
 
     study = damperx.Study({"vehicle": {"ms": [1200.0, 1300.0, 1400.0, 1500.0]},
                            "road": {"type": "sine"}, "run": {"n_roads": 6}})  # fmt: skip

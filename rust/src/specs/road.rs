@@ -150,6 +150,12 @@ impl Iso8608Spec {
         Iso8608::new(class, self.waviness, self.n_min, self.n_max, coherence).py_err()
     }
 
+    /// The left/right coherency `rho(n)` of this road at wavenumbers `n` (cycle/m).
+    pub fn coherency(&self, n: &[f64]) -> PyResult<Vec<f64>> {
+        let spectrum = self.spectrum()?;
+        Ok(n.iter().map(|&v| spectrum.coherency(v)).collect())
+    }
+
     /// The random road of this spec: its spectrum and its length, both checked.
     pub fn road(&self) -> PyResult<RandomRoad> {
         RandomRoad::new(self.spectrum()?, self.length).py_err()
@@ -161,4 +167,16 @@ impl Iso8608Spec {
 pub fn road_grid(road: Iso8608Spec) -> PyResult<(f64, usize)> {
     let r = road.road()?;
     Ok((r.grid_dx(), r.grid_len()))
+}
+
+/// The road's left/right coherency `rho(n)` at wavenumbers `n` (cycle/m), the engine's
+/// (see `Iso8608::coherency`).
+#[pyfunction]
+pub fn coherency<'py>(
+    py: Python<'py>,
+    road: Iso8608Spec,
+    n: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let n = n.as_array().to_vec();
+    Ok(PyArray1::from_vec(py, road.coherency(&n)?))
 }

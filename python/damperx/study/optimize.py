@@ -8,18 +8,28 @@ a step size RK4 cannot take) and roads that diverge are penalties, not crashes.
 Note: with no demand (r = 0) the LMFC reference model stays at rest (xm = 0), so LMFC acts
 as a PD with gains scaled by ``s = km - am*kd/kp`` (``kp_eff = s*kp``, ``kd_eff = s*kd``);
 ride-comfort LMFC optima therefore form a family, reported through ``effective_pd``.
+
+pandas and scipy are imported when a search runs (``import damperx`` stays light).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from .errors import ParameterError, check_real
+from ..batch import batch
+from ..controllers import LMFC, PD
+from ..errors import ParameterError, check_real
+from ..roads import ISO8608Road
+from ..run import CORNERS
+from ..seeding import master_seed
+from ..units import metric_unit
+from ..vehicle import Vehicle
 
 __all__ = ["optimize", "pareto", "evaluate", "OptimizeResult", "DEFAULT_BOUNDS", "TABLE2"]
 
@@ -53,8 +63,6 @@ def _stat(x: np.ndarray, how: str) -> float:
 
 
 def _controller(kind: str, gains: Mapping[str, float]) -> Any:
-    from .controllers import LMFC, PD
-
     if kind == "pd":
         return PD(kp=gains["kp"], kd=gains["kd"])
     return LMFC(kp=gains["kp"], kd=gains["kd"], am=gains["am"], bm=-gains["am"], km=gains["km"])
@@ -83,13 +91,11 @@ def evaluate(
         (``constraint_stat`` of the per-road peak actuator force, N), ``travel`` (same for the
         peak suspension travel over the four corners, m), ``diverged`` (roads that diverged).
     """
-    from .batch import batch
-
     m = batch(car, controller, road, n_roads=n_roads, seed=seed, speed=speed,
               duration=duration, dt=dt, progress=False, threads=threads).metrics  # fmt: skip
     if objective not in m.columns:
         raise _err("objective", f"{objective!r} is not a damperx metric")
-    travel = m[[f"travel_peak_{c}" for c in ("fl", "fr", "rl", "rr")]].max(axis=1).to_numpy()
+    travel = m[[f"travel_peak_{c}" for c in CORNERS]].max(axis=1).to_numpy()
     return {
         "objective": _stat(m[objective].to_numpy(), objective_stat),
         "force": _stat(m["force_peak"].to_numpy(), constraint_stat),
@@ -218,9 +224,6 @@ def optimize(
     import pandas as pd
     import scipy.optimize as so
 
-    from .roads import ISO8608Road
-    from .vehicle import Vehicle
-
     car = Vehicle() if car is None else car
     road = ISO8608Road("C") if road is None else road
     if controller_type not in _PARAMS:
@@ -277,8 +280,6 @@ def optimize(
             out.append((math.log(v) - math.log(lo)) / (math.log(hi) - math.log(lo)) if log
                        else (v - lo) / (hi - lo))  # fmt: skip
         return np.array(out)
-
-    from .seeding import master_seed
 
     # one master seed for every evaluation (common random numbers): a Generator is drawn
     # from once here, not once per design
@@ -358,8 +359,6 @@ def optimize(
         res = so.minimize(score, u0, method="COBYLA", bounds=[(0.0, 1.0)] * len(names),
                           options={"rhobeg": 0.1, "tol": tol, **opts})  # fmt: skip
     else:
-        import inspect
-
         # scipy >= 1.15 takes the Generator as rng= (SPEC 7), older versions as seed=
         key = ("rng" if "rng" in inspect.signature(so.differential_evolution).parameters
                else "seed")  # fmt: skip
@@ -439,8 +438,6 @@ def pareto(
         rows.append({"max_force": lim, "objective": r.objective, "force": r.force,
                      "travel": r.travel, **r.gains, "n_evaluations": r.n_evaluations})  # fmt: skip
         x0 = {k: v for k, v in r.gains.items() if k != "bm"}
-    from .units import metric_unit
-
     out = pd.DataFrame(rows).sort_values("max_force").reset_index(drop=True)
     objective = kwargs.get("objective", "seat_aw")
     out.attrs["units"] = {c: metric_unit(c) for c in out.columns

@@ -10,6 +10,9 @@ Every file is written to a temporary name, flushed to disk, then renamed into pl
 (``os.replace``), so a sweep killed at any moment leaves only whole chunks; a re-run computes
 the chunks whose file is missing. Each chunk file also carries the config hash in its Parquet
 metadata, and a lock file keeps two sweeps from writing one store at once.
+
+pyarrow and pandas are imported where a table is written or read (``import damperx`` stays
+light); ``fcntl`` where the lock is taken (POSIX only).
 """
 
 from __future__ import annotations
@@ -18,14 +21,16 @@ import json
 import math
 import os
 import re
-from typing import TYPE_CHECKING, Any
+import hashlib
+from typing import Any
 
 import numpy as np
 
-from .errors import DamperxError, ParameterError
-
-if TYPE_CHECKING:
-    from .sweep import Study
+from .. import _native
+from ..errors import DamperxError, ParameterError
+from ..run import CORNERS
+from ..units import label
+from .study import Study
 
 __all__ = ["load", "StoreMismatchError", "StoreIncompleteError", "FORMAT"]
 
@@ -51,9 +56,7 @@ class StoreIncompleteError(DamperxError):
 
 
 def _version() -> str:
-    from ._native import __version__
-
-    return str(__version__)
+    return str(_native.__version__)
 
 
 _ENGINE: list[str] = []
@@ -63,10 +66,6 @@ def _engine() -> str:
     """SHA-256 of the compiled engine: a rebuilt engine may round differently, so a store
     refuses to mix its results with an older build's, even at the same version number."""
     if not _ENGINE:
-        import hashlib
-
-        from . import _native
-
         h = hashlib.sha256()
         with open(_native.__file__, "rb") as f:
             for block in iter(lambda: f.read(1 << 20), b""):
@@ -290,7 +289,7 @@ def chunk_table(study: Study, task: dict[str, Any], result: dict[str, Any]) -> A
             cols[name] = pa.array(np.asarray(v, dtype=bool))
         else:
             cols[name] = pa.array(np.asarray(v, dtype=np.float64))
-    travel = np.column_stack([res[f"travel_peak_{c}"] for c in ("fl", "fr", "rl", "rr")])
+    travel = np.column_stack([res[f"travel_peak_{c}"] for c in CORNERS])
     cols["travel_peak"] = pa.array(travel.max(axis=1))
     return pa.table(cols)
 
@@ -409,8 +408,6 @@ def load(store: str | os.PathLike[str], partial: bool = False) -> tuple[Any, Any
     """
     import pyarrow.parquet as pq
 
-    from .sweep import Study
-
     path = os.fspath(store)
     man_path = os.path.join(path, "manifest.json")
     if not os.path.exists(man_path):
@@ -430,6 +427,4 @@ def load(store: str | os.PathLike[str], partial: bool = False) -> tuple[Any, Any
 
 def frames(rows: Any, summary: Any) -> tuple[Any, Any]:
     """The rows and summary Arrow tables as pandas frames, units in ``attrs["units"]``."""
-    from .units import label
-
     return label(rows.to_pandas()), label(summary.to_pandas())

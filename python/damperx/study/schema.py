@@ -1,0 +1,419 @@
+"""The study schema: the sections and keys of a study TOML, their types and defaults, and the
+normalisation of a TOML-shaped dict (or damperx objects standing for sections) into a checked
+config.
+
+A study is parsed from a TOML file or a dict of the same shape::
+
+    [vehicle]
+    ms = [1200.0, 1500.0, 1800.0]      # a list is an axis, a scalar is fixed
+    [controller]
+    type = "lmfc"                      # passive | pd | lmfc | skyhook
+    km = [-17.1, -10.0]
+    c_sky = 2000.0                     # skyhook's rate (ignored by the other types)
+    [road]
+    type = "iso8608"                   # iso8608 | sine | bump | flat | profile
+    class = "C"                        # also waviness, n_min, n_max, coherence, length (m)
+    [run]
+    speed = [15.0, 20.0, 25.0]
+    duration = 10.0
+    n_roads = 500
+    seed = 7
+    [actuator]                         # optional; absent = the paper's ideal actuator
+    saturation = [1050.0, 2000.0]      # N; inf = unlimited (also bandwidth, rate_limit)
+    bandwidth = 20.0                   # Hz, first-order force lag
+    rate_limit = 5e4                   # N/s
+    [sensor_noise]                     # optional RMS (heave, heave_rate, pitch, pitch_rate,
+    heave = 1e-3                       # roll, roll_rate) and bandwidth (Hz, default 50)
+
+A ``profile`` road reads ``file``, a CSV of x, left, right in metres (one header line
+allowed), or an ASAM OpenCRG file (``.crg``), whose wheel tracks are taken at ``offset`` (m,
+default 0) -+ half the point's vehicle track (``damperx.ProfileRoad.from_crg``); the file is
+relative to the TOML file, or to the working directory for a dict. The study's hash covers
+the file's contents, and workers receive the arrays, not the path.
+
+Points differing only in a field their controller type ignores (``km`` of a skyhook point,
+``c_sky`` of an LMFC point) are one point. A point's actuator is ``damperx.Actuator`` of the
+``[actuator]`` keys (an ``inf`` value is that limit's ``None``), its noise
+``damperx.SensorNoise`` of the ``[sensor_noise]`` keys (missing RMS values 0, a missing
+``bandwidth`` its default); all-unlimited or all-zero RMS is the ideal case, ``actuator=None`` / ``sensor_noise=None`` in ``damperx.batch``.
+
+``[vehicle]`` also takes the physical limits of ``damperx.Vehicle``: ``tyre = "unilateral"``,
+``travel_limit`` (m each way; ``inf`` is none, the default) and ``bump_stop_stiffness`` (N/m);
+they become result columns only when the study sets them.
+
+A table ``{ min = 1200.0, max = 1800.0 }`` (``log = true`` for a log-uniform draw) is a
+sampled range: ``[sample] n = 100, seed = 0, method = "random" | "lhs" | "sobol" | "halton"``
+draws ``n`` joint samples of every range, and they form one more axis of the product:
+``random`` is numpy's ``default_rng(seed).random``, the others are ``scipy.stats.qmc``'s
+``LatinHypercube``, scrambled ``Sobol`` (best with n a power of 2) and scrambled ``Halton``,
+seeded by ``default_rng(seed)``. The sampler and, for the qmc ones, scipy's version are part of
+the study's hash (:attr:`Study.sampler`), so a store is never resumed with other points.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import textwrap
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .. import _native
+from ..controllers import LMFC, PD, Passive, Skyhook
+from ..errors import ParameterError
+from ..hardware import Actuator, SensorNoise
+from ..roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
+from ..units import metric_unit
+from ..vehicle import Vehicle
+from .sampling import SAMPLERS
+
+__all__ = ["EXAMPLE_STUDY", "MAX_POINTS", "config_help"]
+
+_FLOAT, _INT, _STR, _BOOL = "float", "int", "str", "bool"
+#: Most points a study may have: each point is a Python object set and a batch call group,
+#: so beyond this the plan alone would take minutes and gigabytes before any simulation.
+MAX_POINTS = 1_000_000
+#: A real number that may also be +inf (an actuator limit: inf means none).
+_LIMIT = "limit"
+
+_VEHICLE_KEYS = {
+    "ms": _FLOAT, "mu": _FLOAT, "ksf": _FLOAT, "ksr": _FLOAT, "kt": _FLOAT, "ixx": _FLOAT,
+    "iyy": _FLOAT, "a": _FLOAT, "b": _FLOAT, "track": _FLOAT, "csf": _FLOAT, "csr": _FLOAT,
+    "ct": _FLOAT, "tyre": _STR, "travel_limit": _LIMIT, "bump_stop_stiffness": _FLOAT,
+}  # fmt: skip
+#: Vehicle fields of the physical limits: left out of a section (so of the study's hash and
+#: its result columns) when at their defaults; ``travel_limit = inf`` is no limit (None).
+_LIMIT_DEFAULTS = {"tyre": "linear", "travel_limit": math.inf,
+                   "bump_stop_stiffness": _native.DEFAULT_BUMP_STOP_STIFFNESS}  # fmt: skip
+_CONTROLLER_TYPES: dict[str, tuple[str, ...]] = {
+    "passive": (),
+    "pd": ("kp", "kd"),
+    "lmfc": ("kp", "kd", "am", "bm", "km"),
+    "skyhook": ("c_sky",),
+}
+#: Controller fields in the order of their result columns.
+_CONTROLLER_FIELDS = ("kp", "kd", "am", "bm", "km", "c_sky")
+#: Optional hardware sections: [actuator] -> damperx.Actuator, [sensor_noise] -> SensorNoise.
+_ACTUATOR_KEYS = {"saturation": _LIMIT, "bandwidth": _LIMIT, "rate_limit": _LIMIT}
+_NOISE_KEYS = dict.fromkeys(
+    ("heave", "heave_rate", "pitch", "pitch_rate", "roll", "roll_rate", "bandwidth"), _FLOAT
+)
+_HARDWARE = {"actuator": _ACTUATOR_KEYS, "sensor_noise": _NOISE_KEYS}
+#: Result columns of the hardware fields ("heave" alone would read as a motion metric).
+_HARDWARE_COLUMN = {("sensor_noise", k): f"noise_{k}" for k in _NOISE_KEYS}
+_ROAD_TYPES: dict[str, dict[str, str]] = {
+    "iso8608": {
+        "class": _STR, "waviness": _FLOAT, "n_min": _FLOAT, "n_max": _FLOAT,
+        "coherence": _STR, "track_width": _FLOAT, "length": _FLOAT,
+    },
+    "sine": {"amplitude": _FLOAT, "wavelength": _FLOAT, "phase_deg": _FLOAT},
+    "bump": {
+        "height": _FLOAT, "ramp": _FLOAT, "top": _FLOAT, "start": _FLOAT,
+        "left": _BOOL, "right": _BOOL,
+    },
+    "flat": {},
+    "profile": {"file": _STR, "outside": _STR, "offset": _FLOAT},
+}  # fmt: skip
+#: [run] keys that may be axes.
+_RUN_AXES = {
+    "speed": _FLOAT, "duration": _FLOAT, "dt": _FLOAT, "warmup": _FLOAT,
+    "seat_x": _FLOAT, "seat_y": _FLOAT,
+}  # fmt: skip
+#: [run] keys that must be scalars.
+_RUN_SCALARS = {
+    "n_roads": _INT, "seed": _INT, "common_random_numbers": _BOOL, "chunk_roads": _INT,
+}  # fmt: skip
+_SAMPLE_KEYS = {"n": _INT, "seed": _INT, "method": _STR}
+_SECTIONS = ("vehicle", "controller", "road", "run", "sample", "actuator", "sensor_noise")
+#: Sections whose keys are point parameters (and may be axes or ranges).
+_PARAM_SECTIONS = ("vehicle", "controller", "road", "run", "actuator", "sensor_noise")
+_RUN_DEFAULTS = {"speed": 20.0, "duration": 10.0, "dt": 1e-3, "seed": 0,
+                 "common_random_numbers": True}  # fmt: skip
+
+#: Parameter columns of a road's fields in the results (``class`` is a Python keyword).
+_ROAD_COLUMN = {"class": "road_class", "file": "profile_file", "outside": "profile_outside",
+                "offset": "profile_offset"}  # fmt: skip
+#: The class of each controller and road type (keys as in _CONTROLLER_TYPES, _ROAD_TYPES).
+_CONTROLLER_CLASS = {"passive": Passive, "pd": PD, "lmfc": LMFC, "skyhook": Skyhook}
+_ROAD_CLASS = {"iso8608": ISO8608Road, "sine": SineRoad, "bump": BumpRoad, "flat": FlatRoad,
+               "profile": ProfileRoad}  # fmt: skip
+
+
+#: A commented example study (``damperx sweep --example``; the README shows the same text).
+EXAMPLE_STUDY = """\
+# damperx study: a base scenario plus axes. A list is an axis, a scalar is fixed, and
+# { min = .., max = .., log = false } is a range sampled [sample] n times.
+[vehicle]                # damperx.Vehicle fields, SI (ms kg, ksf N/m, ...)
+ms = [1200.0, 1500.0, 1800.0]
+[controller]
+type = "lmfc"            # passive | pd | lmfc | skyhook (c_sky) ; bm defaults to -am
+km = [-17.1, -10.0]
+[road]
+type = "iso8608"         # iso8608 | sine | bump | flat | profile (file = "road.csv" or .crg)
+class = "C"
+[run]
+speed = [15.0, 20.0, 25.0]   # m/s
+duration = 10.0          # s measured per road, after the warm-up
+dt = 1e-3                # s
+n_roads = 20             # roads per point (the same roads for every point)
+seed = 7
+[actuator]               # optional, absent = the paper's ideal actuator
+saturation = [1050.0, inf]   # N (inf: no limit); also bandwidth (Hz), rate_limit (N/s)
+[sensor_noise]           # optional RMS of the measured body states
+heave_rate = 0.02        # m/s; also heave, pitch, pitch_rate, roll, roll_rate, bandwidth (Hz)
+"""
+
+
+def config_help() -> str:
+    """Every section of a study TOML with its keys and units (``damperx sweep --help``)."""
+    def keys(sec: str, d: Mapping[str, str]) -> str:
+        out = []
+        for k, kind in d.items():
+            col = _ROAD_COLUMN.get(k, k) if sec == "road" else _HARDWARE_COLUMN.get((sec, k), k)
+            try:
+                unit = metric_unit(col)
+            except KeyError:
+                unit = ""
+            if kind in (_STR, _BOOL, _INT) or unit in ("", "1"):
+                unit = {"limit": "", _STR: "text", _BOOL: "true/false", _INT: "integer"}.get(
+                    kind, unit)  # fmt: skip
+            out.append(f"{k} ({unit}{', inf: none' if kind == _LIMIT else ''})" if unit else k)
+        return ", ".join(out)
+
+    rows = [("[vehicle]", keys("vehicle", _VEHICLE_KEYS)),
+            ("[controller]", "type = " + " | ".join(_CONTROLLER_TYPES) + "; bm defaults to -am")]
+    for kind, fields in _CONTROLLER_TYPES.items():
+        if fields:
+            rows.append(("", f"{kind}: " + keys("controller", dict.fromkeys(fields, _FLOAT))))
+    rows.append(("[road]", "type = " + " | ".join(_ROAD_TYPES)))
+    for kind, fields in _ROAD_TYPES.items():
+        if fields:
+            rows.append(("", f"{kind}: {keys('road', fields)}"))
+    rows += [("[run]", keys("run", _RUN_AXES)),
+             ("", "single values: " + keys("run", _RUN_SCALARS) + "; n_roads is required"),
+             ("[actuator]", "optional: " + keys("actuator", _ACTUATOR_KEYS)),
+             ("[sensor_noise]", "optional standard deviations: " + keys("sensor_noise",
+                                                                          _NOISE_KEYS)),
+             ("[sample]", keys("sample", _SAMPLE_KEYS) + "; method = " + " | ".join(SAMPLERS))]
+    lines = ["study TOML: a list is an axis, a scalar is fixed, { min = .., max = .., "
+             "log = false } a range sampled [sample] n times", ""]  # fmt: skip
+    for head, text in rows:
+        lines += textwrap.wrap(text, 96, initial_indent=f"  {head:<16}",
+                               subsequent_indent=" " * 20)  # fmt: skip
+    lines += ["", "damperx sweep --example prints a commented study."]
+    return "\n".join(lines)
+
+
+def _err(key: str, msg: str, cls: type[ParameterError] = ParameterError) -> ParameterError:
+    err = cls(f"{key}: {msg}")
+    err.parameter = key
+    return err
+
+
+def _typed(key: str, value: Any, kind: str) -> Any:
+    """``value`` checked against ``kind`` (ints are accepted for floats)."""
+    if kind in (_FLOAT, _LIMIT):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise _err(key, f"{value!r} is invalid: expected a real number")
+        value = float(value)
+        if kind == _LIMIT and value == math.inf:
+            return value
+        if not math.isfinite(value):
+            extra = " (or inf for no limit)" if kind == _LIMIT else ""
+            raise _err(key, f"{value!r} is invalid: expected a finite number{extra}")
+        return value
+    if kind == _INT:
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise _err(key, f"{value!r} is invalid: expected an integer")
+        return int(value)
+    if kind == _STR:
+        if not isinstance(value, str):
+            raise _err(key, f"{value!r} is invalid: expected a string")
+        return value
+    if not isinstance(value, (bool, np.bool_)):
+        raise _err(key, f"{value!r} is invalid: expected true or false")
+    return bool(value)
+
+
+def _spec(key: str, value: Any, kind: str, axis_ok: bool = True) -> Any:
+    """Normalise a config value: a scalar, a list (axis) or a range table."""
+    if isinstance(value, Mapping):
+        if not axis_ok:
+            raise _err(key, "must be a single value, not a range")
+        if kind not in (_FLOAT, _LIMIT):
+            raise _err(key, "only real-valued keys can be sampled from a range")
+        unknown = set(value) - {"min", "max", "log"}
+        if unknown:
+            raise _err(f"{key}.{sorted(unknown)[0]}", "unknown key in a range (min, max, log)")
+        if "min" not in value or "max" not in value:
+            raise _err(key, "a range needs both min and max")
+        lo = _typed(f"{key}.min", value["min"], _FLOAT)
+        hi = _typed(f"{key}.max", value["max"], _FLOAT)
+        log = _typed(f"{key}.log", value.get("log", False), _BOOL)
+        if not lo < hi:
+            raise _err(key, f"range min = {lo} must be below max = {hi}")
+        if log and lo <= 0:
+            raise _err(key, "a log range needs min > 0")
+        return {"min": lo, "max": hi, "log": log}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        if not axis_ok:
+            raise _err(key, "must be a single value, not a list")
+        if len(value) == 0:
+            raise _err(key, "an axis needs at least one value")
+        items = [_typed(f"{key}[{i}]", v, kind) for i, v in enumerate(value)]
+        if len(set(items)) != len(items):
+            raise _err(key, f"the axis {items} repeats a value")
+        return items
+    return _typed(key, value, kind)
+
+
+def _options(spec: Any) -> list[Any]:
+    return list(spec) if isinstance(spec, list) else [spec]
+
+
+def _section_from_object(name: str, obj: Any) -> dict[str, Any]:
+    """A TOML-shaped section from a damperx object (Vehicle, controller, road)."""
+    if obj is None and name in _HARDWARE:
+        return {}
+    if isinstance(obj, Vehicle):
+        out = dataclasses.asdict(obj)
+        if out["travel_limit"] is None:
+            out["travel_limit"] = math.inf
+        return {k: v for k, v in out.items() if _LIMIT_DEFAULTS.get(k, None) != v}
+    kinds = {cls: kind for kind, cls in _CONTROLLER_CLASS.items()}
+    if type(obj) in kinds:
+        kind = kinds[type(obj)]
+        return {"type": kind, **{k: getattr(obj, k) for k in _CONTROLLER_TYPES[kind]}}
+    # hardware objects give the keys the TOML form would (unset limits, zero noise left out)
+    if isinstance(obj, Actuator) and name == "actuator":
+        return {k: v for k, v in dataclasses.asdict(obj).items() if v is not None}
+    if isinstance(obj, SensorNoise) and name == "sensor_noise":
+        default = SensorNoise.bandwidth
+        return {k: v for k, v in dataclasses.asdict(obj).items()
+                if v != (default if k == "bandwidth" else 0.0)}  # fmt: skip
+    if isinstance(obj, ISO8608Road):
+        out = {"type": "iso8608", "class": obj.road_class, "waviness": obj.waviness,
+               "n_min": obj.n_min, "n_max": obj.n_max, "coherence": obj.coherence,
+               "length": obj.length}  # fmt: skip
+        if obj.track_width is not None:
+            out["track_width"] = obj.track_width
+        return out
+    if isinstance(obj, SineRoad):
+        return {"type": "sine", **dataclasses.asdict(obj)}
+    if isinstance(obj, BumpRoad):
+        return {"type": "bump", **dataclasses.asdict(obj)}
+    if isinstance(obj, FlatRoad):
+        return {"type": "flat"}
+    if isinstance(obj, ProfileRoad):
+        raise _err(name, "a ProfileRoad object cannot be part of a study: save it as CSV "
+                         "(x, left, right) and give {type = 'profile', file = ...}")  # fmt: skip
+    raise _err(name, f"{type(obj).__name__} cannot be part of a study")
+
+
+def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """Check every key, type and shape of a study config; fill the defaults that matter."""
+    if not isinstance(raw, Mapping):
+        raise _err("config", "a study is a table of sections")
+    unknown = set(raw) - set(_SECTIONS) - {"optimize"}
+    if unknown:
+        raise _err(sorted(unknown)[0], f"unknown section (expected {', '.join(_SECTIONS)})")
+    cfg: dict[str, dict[str, Any]] = {}
+    for name in _SECTIONS:
+        sec = raw.get(name, {})
+        if not isinstance(sec, Mapping):
+            sec = _section_from_object(name, sec)
+        cfg[name] = dict(sec)
+
+    out: dict[str, dict[str, Any]] = {s: {} for s in _SECTIONS}
+    for key, value in cfg["vehicle"].items():
+        if key not in _VEHICLE_KEYS:
+            raise _err(f"vehicle.{key}", f"unknown key (expected one of {sorted(_VEHICLE_KEYS)})")
+        out["vehicle"][key] = _spec(f"vehicle.{key}", value, _VEHICLE_KEYS[key])
+
+    for sec, types, default, label in (
+        ("controller", {k: dict.fromkeys(v, _FLOAT) for k, v in _CONTROLLER_TYPES.items()},
+         "lmfc", "controller"),
+        ("road", _ROAD_TYPES, "iso8608", "road"),
+    ):  # fmt: skip
+        kinds = _spec(f"{sec}.type", cfg[sec].get("type", default), _STR)
+        for k in _options(kinds):
+            if k not in types:
+                raise _err(f"{sec}.type", f"{k!r} is not a {label} type ({', '.join(types)})")
+        out[sec]["type"] = kinds
+        allowed: dict[str, str] = {}
+        for k in _options(kinds):
+            allowed.update(types[k])
+        for key, value in cfg[sec].items():
+            if key == "type":
+                continue
+            if key not in allowed:
+                raise _err(
+                    f"{sec}.{key}",
+                    f"unknown key for {sec} type {kinds!r} (expected one of {sorted(allowed)})",
+                )
+            out[sec][key] = _spec(f"{sec}.{key}", value, allowed[key])
+
+    run = cfg["run"]
+    for key, value in run.items():
+        if key in _RUN_AXES:
+            out["run"][key] = _spec(f"run.{key}", value, _RUN_AXES[key])
+        elif key in _RUN_SCALARS:
+            out["run"][key] = _spec(f"run.{key}", value, _RUN_SCALARS[key], axis_ok=False)
+        else:
+            allowed_run = sorted({**_RUN_AXES, **_RUN_SCALARS})
+            raise _err(f"run.{key}", f"unknown key (expected one of {allowed_run})")
+    for key, value in _RUN_DEFAULTS.items():
+        out["run"].setdefault(key, value)
+    if "n_roads" not in out["run"]:
+        raise _err("run.n_roads", "is required (roads per point)")
+    for key, lo in (("n_roads", 1), ("seed", 0), ("chunk_roads", 1)):
+        if key in out["run"] and out["run"][key] < lo:
+            raise _err(f"run.{key}", f"{out['run'][key]} is invalid: expected >= {lo}")
+    for key in ("speed", "duration", "dt"):
+        for v in _options(out["run"][key]):
+            if isinstance(v, float) and not v > 0:
+                raise _err(f"run.{key}", f"{v} is invalid: expected > 0")
+    for v in _options(out["run"].get("warmup", 0.0)):
+        if isinstance(v, float) and v < 0:
+            raise _err("run.warmup", f"{v} is invalid: expected >= 0")
+
+    for sec, keys in _HARDWARE.items():
+        for key, value in cfg[sec].items():
+            if key not in keys:
+                raise _err(f"{sec}.{key}", f"unknown key (expected one of {sorted(keys)})")
+            out[sec][key] = _spec(f"{sec}.{key}", value, keys[key])
+
+    for key, value in cfg["sample"].items():
+        if key not in _SAMPLE_KEYS:
+            raise _err(f"sample.{key}", f"unknown key (expected one of {sorted(_SAMPLE_KEYS)})")
+        out["sample"][key] = _spec(f"sample.{key}", value, _SAMPLE_KEYS[key], axis_ok=False)
+    has_range = any(isinstance(v, dict) for s in _SECTIONS for v in out[s].values())
+    if has_range:
+        if "n" not in out["sample"]:
+            raise _err("sample.n", "ranges are given: say how many samples to draw")
+        if out["sample"]["n"] < 1:
+            raise _err("sample.n", f"{out['sample']['n']} is invalid: expected >= 1")
+        out["sample"].setdefault("seed", 0)
+        out["sample"].setdefault("method", "random")
+        if out["sample"]["method"] not in SAMPLERS:
+            raise _err("sample.method", f"{out['sample']['method']!r} is not one of "
+                                        f"{', '.join(SAMPLERS)}")  # fmt: skip
+    elif out["sample"]:
+        raise _err("sample", "[sample] is given but no key is a range {min, max}")
+    for sec in _HARDWARE:  # absent or empty: left out, so older studies keep their hash
+        if not out[sec]:
+            del out[sec]
+    return out
+
+
+def _ROAD_TYPES_KIND(key: str) -> str:
+    for fields in _ROAD_TYPES.values():
+        if key in fields:
+            return fields[key]
+    return _FLOAT
+
+
+def _controller_dict(c: Any) -> dict[str, Any]:
+    return _section_from_object("controller", c)

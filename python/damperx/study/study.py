@@ -1,0 +1,516 @@
+"""A validated parameter study, :class:`Study`: the base scenario and its axes expanded into
+points (a Vehicle, controller, road and hardware each), checked up front (every point builds,
+every step size is stable), and planned as picklable chunk tasks for the workers."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+import tomllib
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ..batch import _run_batch
+from ..crg import read_crg
+from ..errors import ParameterError, StepSizeError, UnstableDesignError
+from ..hardware import Actuator, SensorNoise
+from ..controllers import LMFC
+from ..roads import FlatRoad, ProfileRoad
+from ..spec import DEFAULT_SEAT
+from ..vehicle import Vehicle
+from .sampling import _draw, _sampler_id
+from .schema import (
+    _CONTROLLER_CLASS, _CONTROLLER_FIELDS, _CONTROLLER_TYPES, _HARDWARE, _HARDWARE_COLUMN,
+    _LIMIT_DEFAULTS, _NOISE_KEYS, _ACTUATOR_KEYS, _PARAM_SECTIONS, _ROAD_CLASS, _ROAD_COLUMN,
+    _ROAD_TYPES, _ROAD_TYPES_KIND, _RUN_SCALARS, _VEHICLE_KEYS, MAX_POINTS, _controller_dict,
+    _FLOAT, _err, _normalise, _options,
+)  # fmt: skip
+from .workers import _road_task
+
+__all__ = ["Study", "read_study"]
+
+# Axes that change the batch a point can join go outermost, so that the points of one batch
+# group are numbered contiguously (and, without common random numbers, their roads too).
+_OUTER = [("run", k) for k in ("duration", "dt", "warmup", "seat_x", "seat_y")] + [
+    ("road", "type")
+]
+
+
+class Study:
+    """A validated parameter study: a base scenario plus axes.
+
+    Parameters
+    ----------
+    config : mapping
+        TOML-shaped: sections ``vehicle``, ``controller``, ``road``, ``run`` and optionally
+        ``actuator``, ``sensor_noise`` and ``sample``; a list is an axis, a table
+        ``{min, max, log}`` a sampled range. Sections may also be damperx objects
+        (``Vehicle``, ``LMFC``, ``Skyhook``, ``ISO8608Road``, ``Actuator``, ``SensorNoise`` ...).
+
+    Attributes
+    ----------
+    config : dict
+        The normalised config (types checked, run defaults filled in).
+    points : list of dict
+        One per point: every parameter of the point, by result column name (the given
+        ``[actuator]`` keys as ``saturation``, ``bandwidth``, ``rate_limit``, the given
+        ``[sensor_noise]`` keys as ``noise_heave`` ...).
+    objects : list of tuple
+        One ``(Vehicle, controller, road)`` per point.
+    hardware : list of tuple
+        One ``(Actuator or None, SensorNoise or None)`` per point.
+    n_roads, seed, common_random_numbers
+        From ``[run]``.
+
+    Raises
+    ------
+    ParameterError
+        Unknown keys, wrong types, out-of-range values (also a Vehicle, controller or road a
+        point cannot build, and RK4 step sizes too large for a point), each naming the key as
+        ``section.key``.
+    """
+
+    def __init__(self, config: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".") -> None:
+        self.base_dir = os.fspath(base_dir)
+        #: Measured profiles of ``road.file``: path as given -> (x, left, right, sha256).
+        self._profiles: dict[str, tuple[Any, Any, Any, str]] = {}
+        self.config = _normalise(config)
+        run = self.config["run"]
+        self.n_roads: int = run["n_roads"]
+        self.seed: int = run["seed"]
+        self.common_random_numbers: bool = run["common_random_numbers"]
+        self.chunk_roads: int | None = run.get("chunk_roads")
+        self.points, self.objects, self.hardware = self._expand()
+        self._check_steps()
+
+    @classmethod
+    def from_toml(cls, path: str | os.PathLike[str]) -> Study:
+        """Read a study from a TOML file (errors name the key)."""
+        with open(path, "rb") as f:
+            try:
+                raw = tomllib.load(f)
+            except tomllib.TOMLDecodeError as e:
+                raise _err("config", f"{os.fspath(path)} is not valid TOML: {e}") from None
+        # a profile file named in the TOML is relative to the TOML's directory
+        return cls(raw, base_dir=os.path.dirname(os.path.abspath(path)))
+
+    @property
+    def hash(self) -> str:
+        """SHA-256 of the normalised config: equal hashes give equal results.
+
+        A measured profile enters by the SHA-256 of its contents, not its path, so an edited
+        file makes another study and a moved one the same study.
+        """
+        config = self.config
+        if self._profiles:
+            config = {**config, "road": dict(config["road"])}
+            files = config["road"]["file"]
+            digest = {f: self._profiles[f][3] for f in _options(files)}
+            config["road"]["file"] = ([digest[f] for f in files] if isinstance(files, list)
+                                      else digest[files])  # fmt: skip
+        if self.sampler is not None:
+            config = {**config, "sampler": self.sampler}
+        text = json.dumps(config, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    @property
+    def sampler(self) -> str | None:
+        """The algorithm (and library version) that draws the sampled ranges, or None for a
+        study without ranges; part of :attr:`hash`."""
+        s = self.config["sample"]
+        return _sampler_id(s["method"]) if s else None
+
+    @property
+    def n_points(self) -> int:
+        return len(self.points)
+
+    @property
+    def parameter_columns(self) -> list[str]:
+        return list(self.points[0])
+
+    def _sections(self) -> list[str]:
+        """The config's sections that hold point parameters."""
+        return [s for s in _PARAM_SECTIONS if s in self.config]
+
+    def _axes(self) -> tuple[list[tuple[str, str, list[Any]]], list[tuple[str, str]]]:
+        axes, ranges = [], []
+        for sec in self._sections():
+            for key, spec in self.config[sec].items():
+                if isinstance(spec, list):
+                    axes.append((sec, key, spec))
+                elif isinstance(spec, dict):
+                    ranges.append((sec, key))
+
+        def order(a: tuple[str, str, list[Any]]) -> int:
+            if (a[0], a[1]) in _OUTER or a[0] in _HARDWARE:  # one hardware setting per call
+                return 0
+            if a[0] == "road" or (a[0], a[1]) == ("vehicle", "track"):
+                return 1
+            return 2
+
+        axes.sort(key=order)  # stable: the config order within each class
+        return axes, ranges
+
+    def _expand(
+        self,
+    ) -> tuple[list[dict[str, Any]], list[tuple[Any, ...]], list[tuple[Any, Any]]]:
+        axes, ranges = self._axes()
+        n_samples = self.config["sample"]["n"] if ranges else 1
+        total = math.prod(len(a[2]) for a in axes) * n_samples
+        if total > MAX_POINTS:
+            sizes = ", ".join(f"{a[0]}.{a[1]}: {len(a[2])}" for a in axes)
+            if ranges:
+                sizes += f", sample.n: {n_samples}"
+            biggest = max(axes, key=lambda a: len(a[2])) if axes else None
+            key = f"{biggest[0]}.{biggest[1]}" if biggest else "sample.n"
+            raise _err(key, f"the study has {total:,} points, more than {MAX_POINTS:,} "
+                            f"({sizes}): sample the space (a range with [sample] n) "
+                            "or split the study")  # fmt: skip
+        fixed = {
+            (sec, key): spec
+            for sec in self._sections()
+            for key, spec in self.config[sec].items()
+            if not isinstance(spec, (list, dict)) and key not in _RUN_SCALARS
+        }
+        samples: list[dict[tuple[str, str], float]] = [{}]
+        if ranges:
+            s = self.config["sample"]
+            vals = _draw([self.config[a][b] for a, b in ranges], s["n"], s["seed"], s["method"])
+            samples = [dict(zip(ranges, row.tolist())) for row in vals]
+        ctrl_types = _options(self.config["controller"]["type"])
+        road_types = _options(self.config["road"]["type"])
+        ctrl_cols = [k for k in _CONTROLLER_FIELDS
+                     if any(k in _CONTROLLER_TYPES[t] for t in ctrl_types)]  # fmt: skip
+        road_keys = [k for t in road_types for k in _ROAD_TYPES[t]]
+        points: list[dict[str, Any]] = []
+        objects: list[tuple[Any, ...]] = []
+        hardware: list[tuple[Any, Any]] = []
+        seen: set[tuple[Any, ...]] = set()
+        for combo in itertools.product(*[a[2] for a in axes]):
+            for sample in samples:
+                vals = dict(fixed)
+                vals.update({(a[0], a[1]): v for a, v in zip(axes, combo)})
+                vals.update(sample)
+                point, obj, hw = self._point(
+                    vals, ctrl_cols, road_keys, DEFAULT_SEAT, len(points)
+                )
+                key = tuple(
+                    (k, None if isinstance(v, float) and math.isnan(v) else v)
+                    for k, v in point.items()
+                )
+                if key in seen:  # a field irrelevant to this point's type: same point
+                    continue
+                seen.add(key)
+                points.append(point)
+                objects.append(obj)
+                hardware.append(hw)
+        return points, objects, hardware
+
+    def _point(
+        self,
+        vals: dict[tuple[str, str], Any],
+        ctrl_cols: list[str],
+        road_keys: list[str],
+        seat: tuple[float, float],
+        index: int,
+    ) -> tuple[dict[str, Any], tuple[Any, ...], tuple[Any, Any]]:
+        def sec(name: str) -> dict[str, Any]:
+            return {k: v for (s, k), v in vals.items() if s == name}
+
+        def build(section: str, fn: Any, kwargs: dict[str, Any], alias: dict[str, str]) -> Any:
+            try:
+                return fn(**kwargs)
+            except ParameterError as e:
+                back = {v: k for k, v in alias.items()}
+                name = f"{section}.{back.get(e.parameter or '', e.parameter)}"
+                where = ", ".join(f"{s}.{k} = {v!r}" for (s, k), v in vals.items())
+                raise _err(name, f"{e} (at point {index}: {where})", type(e)) from None
+
+        vfields = sec("vehicle")
+        if vfields.get("travel_limit") == math.inf:
+            vfields["travel_limit"] = None
+        vehicle = build("vehicle", Vehicle, vfields, {})
+        c = sec("controller")
+        ctype = c.pop("type")
+        fields = {k: v for k, v in c.items() if k in _CONTROLLER_TYPES[ctype]}
+        if ctype == "lmfc" and "bm" not in fields:
+            fields["bm"] = -fields.get("am", LMFC.am)  # unit DC gain, as in Table 2
+        controller = build("controller", _CONTROLLER_CLASS[ctype], fields, {})
+        r = sec("road")
+        rtype = r.pop("type")
+        rfields = {k: v for k, v in r.items() if k in _ROAD_TYPES[rtype]}
+        if "class" in rfields:
+            rfields["road_class"] = rfields.pop("class")
+        if rtype == "profile":
+            if "file" not in rfields:
+                raise _err("road.file", "is required for road type 'profile' (a CSV of x, "
+                                        "left, right in metres)")  # fmt: skip
+            if _is_crg(rfields["file"]):
+                rfields.setdefault("offset", 0.0)
+                x, left, right = self._crg_tracks(rfields["file"], rfields["offset"],
+                                                  vehicle.track)  # fmt: skip
+            elif "offset" in rfields:
+                raise _err("road.offset", "is for OpenCRG files (.crg) only: a CSV profile "
+                                          "gives its two tracks")  # fmt: skip
+            else:
+                x, left, right, _ = self._profile(rfields["file"])
+            kw = {"outside": rfields["outside"]} if "outside" in rfields else {}
+            road = build("road", ProfileRoad, {"x": x, "left": left, "right": right, **kw}, {})
+        else:
+            road = build("road", _ROAD_CLASS[rtype], rfields, {"class": "road_class"})
+        run = sec("run")
+        warmup = run.get("warmup", 1.0 if rtype == "iso8608" else 0.0)
+
+        point: dict[str, Any] = {
+            k: v for k, v in dataclasses.asdict(vehicle).items()
+            if k not in _LIMIT_DEFAULTS or k in self.config["vehicle"]
+        }  # fmt: skip
+        if "travel_limit" in point and point["travel_limit"] is None:
+            point["travel_limit"] = math.inf
+        point["controller"] = ctype
+        for k in ctrl_cols:
+            point[k] = float(getattr(controller, k)) if k in _CONTROLLER_TYPES[ctype] else math.nan
+        point["road_type"] = rtype
+        for k in road_keys:
+            col = _ROAD_COLUMN.get(k, k)
+            if k in _ROAD_TYPES[rtype]:
+                v = rfields.get(k) if k in ("file", "offset") else getattr(
+                    road, "road_class" if k == "class" else k
+                )
+                point[col] = math.nan if v is None else v
+            else:
+                point[col] = None if _ROAD_TYPES_KIND(k) != _FLOAT else math.nan
+        point["speed"] = run["speed"]
+        point["duration"] = run["duration"]
+        point["dt"] = run["dt"]
+        point["warmup"] = float(warmup)
+        point["seat_x"] = run.get("seat_x", seat[0])
+        point["seat_y"] = run.get("seat_y", seat[1])
+
+        actuator = noise = None
+        if "actuator" in self.config:
+            a = sec("actuator")
+            limits = {k: None if v == math.inf else v for k, v in a.items()}
+            obj = build("actuator", Actuator, limits, {})
+            # all limits inf: the ideal actuator, exactly as batch(actuator=None) runs it
+            actuator = obj if any(v is not None for v in limits.values()) else None
+            for k in _ACTUATOR_KEYS:
+                if k in a:
+                    point[k] = a[k]
+        if "sensor_noise" in self.config:
+            n = sec("sensor_noise")
+            obj = build("sensor_noise", SensorNoise, n, {})
+            noise = obj if any(v != 0.0 for k, v in n.items() if k != "bandwidth") else None
+            for k in _NOISE_KEYS:
+                if k in n:
+                    point[_HARDWARE_COLUMN["sensor_noise", k]] = n[k]
+        return point, (vehicle, controller, road), (actuator, noise)
+
+    def _check_steps(self) -> None:
+        """Refuse, before any work, a point the engine would refuse (naming it): a dt RK4
+        cannot integrate, an unstable closed loop, a sensor-noise band or a fixed road the
+        step does not resolve."""
+        # a probe is a check, not a result: no validity warning from it
+        # an actuator's force lag adds a fast mode, the noise band and a fixed road's shortest
+        # wavelength must be resolved: hardware and fixed roads are part of the probe
+        by_call: dict[tuple[Any, ...], list[int]] = {}
+        combos: set[tuple[Any, ...]] = set()
+        for i, (p, (car, ctrl, _)) in enumerate(zip(self.points, self.objects)):
+            act, noise = self.hardware[i]
+            road = self.group_key(i)[0] if p["road_type"] in ("sine", "bump", "profile") else None
+            key = (car, ctrl, p["dt"], p["speed"], act, noise, road)
+            if key not in combos:
+                combos.add(key)
+                by_call.setdefault((p["dt"], act, noise, road), []).append(i)
+        for (dt, act, noise, road), idx in by_call.items():
+            probe_road = FlatRoad() if road is None else self.objects[idx[0]][2]
+            try:
+                self._probe(_run_batch, probe_road, dt, idx, act, noise)
+            except ParameterError:
+                for i in idx:  # find the first point that fails, to name it
+                    try:
+                        self._probe(_run_batch, probe_road, dt, [i], act, noise)
+                    except ParameterError as e:
+                        if isinstance(e, StepSizeError):
+                            key = "run.dt"
+                        elif isinstance(e, UnstableDesignError) and e.parameter == "controller":
+                            key = "controller"
+                        elif e.parameter in _VEHICLE_KEYS:
+                            key = f"vehicle.{e.parameter}"
+                        else:
+                            key = f"run.{e.parameter}"
+                        err = _err(key, f"{e} (at point {i}: {self.points[i]})", type(e))
+                        for attr in ("mode", "eigenvalue"):
+                            if getattr(e, attr, None) is not None:
+                                setattr(err, attr, getattr(e, attr))
+                        raise err from None
+                raise
+
+    def _probe(
+        self, batch: Any, road: Any, dt: float, idx: list[int], actuator: Any, noise: Any
+    ) -> None:
+        cars = [self.objects[i][0] for i in idx]
+        ctrls = [self.objects[i][1] for i in idx]
+        speeds = [self.points[i]["speed"] for i in idx]
+        _run_batch(cars, ctrls, road, n_roads=len(idx), speed=speeds, duration=dt, dt=dt,
+              warmup=0.0, progress=False, threads=1, actuator=actuator,
+              sensor_noise=noise)  # fmt: skip
+
+    def _profile(self, file: str) -> tuple[Any, Any, Any, str]:
+        """The (x, left, right, sha256) of a CSV profile, read once per study."""
+        if file not in self._profiles:
+            path = os.path.join(self.base_dir, os.path.expanduser(file))
+            try:
+                with open(path, "rb") as f:
+                    data = f.read()
+            except OSError as e:
+                raise _err("road.file", f"{file!r} cannot be read: {e.strerror}") from None
+            rows = _read_profile_csv(data, file)
+            self._profiles[file] = (*rows, hashlib.sha256(data).hexdigest())
+        return self._profiles[file]
+
+    def _crg_tracks(self, file: str, offset: float, track: float) -> tuple[Any, Any, Any]:
+        """The (x, left, right) of an OpenCRG file's tracks at ``offset -+ track/2``."""
+        if file not in self._profiles:
+            path = os.path.join(self.base_dir, os.path.expanduser(file))
+            try:
+                with open(path, "rb") as f:
+                    digest = hashlib.sha256(f.read()).hexdigest()
+                surface = read_crg(path)
+            except OSError as e:
+                raise _err("road.file", f"{file!r} cannot be read: {e.strerror}") from None
+            except ParameterError as e:
+                raise _err("road.file", str(e)) from None
+            self._profiles[file] = (surface, None, None, digest)
+        surface = self._profiles[file][0]
+        try:
+            left, right = surface.tracks(offset + track / 2, offset - track / 2)
+        except ParameterError as e:
+            raise _err("road.offset" if e.parameter == "offset" else "road.file", str(e)) from None
+        return surface.u - surface.u[0], left, right
+
+    # ----- planning -------------------------------------------------------------------------
+    def group_key(self, p: int) -> tuple[Any, ...]:
+        """Points with equal keys can share one ``damperx.batch`` call."""
+        pt = self.points[p]
+        road = self.objects[p][2]
+        track = pt["track"] if pt["road_type"] == "iso8608" else None
+        if pt["road_type"] == "profile":  # arrays: keyed by content, not by value
+            native = {"profile": self._profiles[pt["profile_file"]][3], "outside": road.outside}
+            if _is_crg(pt["profile_file"]):  # the tracks depend on where the car drives
+                native.update(offset=pt["profile_offset"], track=pt["track"])
+        elif pt["road_type"] == "iso8608":
+            native = road._spec(track)
+        else:
+            native = road._spec()
+        actuator, noise = self.hardware[p]
+        hw = (None if actuator is None else actuator._spec(),
+              None if noise is None else dataclasses.asdict(noise))  # fmt: skip
+        return (json.dumps(native, sort_keys=True), pt["duration"], pt["dt"], pt["warmup"],
+                pt["seat_x"], pt["seat_y"], json.dumps(hw))  # fmt: skip
+
+    def road_index(self, slot: int) -> int:
+        """Road number in the seeded sequence of global slot ``slot`` (point-major)."""
+        p, j = divmod(slot, self.n_roads)
+        return j if self.common_random_numbers else p * self.n_roads + j
+
+    def auto_chunk_roads(self) -> int:
+        """Roads per chunk: ~2e7 RK4 road-steps (about a second on 2 cores), and at least
+        ~64 chunks for a large sweep, but never fewer than 8 roads."""
+        steps = max((p["duration"] + p["warmup"]) / p["dt"] for p in self.points)
+        total = self.n_points * self.n_roads
+        by_cost = int(2e7 // max(steps, 1.0))
+        return int(max(8, min(by_cost, 4096, math.ceil(total / 64))))
+
+    def plan(self, chunk_roads: int) -> list[dict[str, Any]]:
+        """Picklable task descriptions, one per chunk, in order."""
+        total = self.n_points * self.n_roads
+        keys = [self.group_key(p) for p in range(self.n_points)]
+        # road numbers matter for a random road, and for sensor noise (stream first_road + i)
+        random_road = [pt["road_type"] == "iso8608" or self.hardware[p][1] is not None
+                       for p, pt in enumerate(self.points)]  # fmt: skip
+        tasks = []
+        for c, start in enumerate(range(0, total, chunk_roads)):
+            stop = min(start + chunk_roads, total)
+            calls: list[dict[str, Any]] = []
+            cur: dict[str, Any] | None = None
+            for s in range(start, stop):
+                p = s // self.n_roads
+                r = self.road_index(s)
+                if (
+                    cur is not None
+                    and cur["key"] == keys[p]
+                    and (not random_road[p] or r == cur["first_road"] + cur["n"])
+                ):
+                    cur["points"].append(p)
+                    cur["n"] += 1
+                    continue
+                cur = {"key": keys[p], "points": [p], "first_road": r, "n": 1}
+                calls.append(cur)
+            tasks.append({"chunk": c, "start": start, "stop": stop,
+                          "calls": [self._call(cl) for cl in calls]})  # fmt: skip
+        return tasks
+
+    def _call(self, cl: dict[str, Any]) -> dict[str, Any]:
+        pts = cl["points"]
+        p0 = self.points[pts[0]]
+        car0, _, road = self.objects[pts[0]]
+        actuator, noise = self.hardware[pts[0]]  # one per call: part of the group key
+
+        def per_slot(values: list[Any]) -> list[Any]:
+            return values[:1] if all(v == values[0] for v in values) else values
+
+        return {
+            "cars": per_slot([dataclasses.asdict(self.objects[p][0]) for p in pts]),
+            "controllers": per_slot([_controller_dict(self.objects[p][1]) for p in pts]),
+            "speeds": per_slot([self.points[p]["speed"] for p in pts]),
+            "road": _road_task(road),
+            "seed": self.seed,
+            "first_road": cl["first_road"],
+            "n": cl["n"],
+            "duration": p0["duration"],
+            "dt": p0["dt"],
+            "warmup": p0["warmup"],
+            "seat": (p0["seat_x"], p0["seat_y"]),
+            "actuator": None if actuator is None else dataclasses.asdict(actuator),
+            "sensor_noise": None if noise is None else dataclasses.asdict(noise),
+        }
+
+    def __repr__(self) -> str:
+        return f"Study({self.n_points} points x {self.n_roads} roads, seed {self.seed})"
+
+
+def _is_crg(file: str) -> bool:
+    return file.lower().endswith(".crg")
+
+
+def _read_profile_csv(data: bytes, file: str) -> tuple[Any, Any, Any]:
+    """Columns x, left, right (m) of a comma-separated profile; one header line and ``#``
+    comments are allowed."""
+    text = data.decode("utf-8", errors="replace").splitlines()
+    body = [ln for ln in text if ln.strip() and not ln.lstrip().startswith("#")]
+    if body:
+        try:
+            [float(v) for v in body[0].split(",")]
+        except ValueError:
+            body = body[1:]  # a header line
+    try:
+        arr = np.loadtxt(io.StringIO("\n".join(body)), delimiter=",", ndmin=2)
+    except ValueError as e:
+        raise _err("road.file", f"{file!r} is not a CSV of numbers: {e}") from None
+    if arr.shape[0] < 2 or arr.shape[1] != 3:
+        raise _err("road.file", f"{file!r} needs >= 2 rows of 3 columns (x, left, right), "
+                                f"got shape {arr.shape}")  # fmt: skip
+    return arr[:, 0].copy(), arr[:, 1].copy(), arr[:, 2].copy()
+
+
+def read_study(path: str | os.PathLike[str]) -> Study:
+    """The :class:`Study` of a TOML file (see :class:`Study` for its shape)."""
+    return Study.from_toml(path)

@@ -1,0 +1,88 @@
+"""What runs a chunk of a sweep, in-process or in a worker: plain dicts in (cars, controllers,
+road and hardware as the schema's sections, a profile as arrays), the metrics columns out. The
+validity warning is not given here but once by the driver, from its own thread. pandas is
+imported when a chunk runs."""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+from ..batch import _run_batch
+from ..hardware import Actuator, SensorNoise
+from ..roads import ProfileRoad
+from ..vehicle import Vehicle
+from .schema import _CONTROLLER_CLASS, _ROAD_CLASS, _section_from_object
+
+__all__ = ["run_chunk"]
+
+def _build_controller(d: dict[str, Any]) -> Any:
+    d = dict(d)
+    kind = d.pop("type")
+    return _CONTROLLER_CLASS[kind](**d)
+
+
+def _build_road(d: dict[str, Any]) -> Any:
+    d = dict(d)
+    kind = d.pop("type")
+    if "class" in d:
+        d["road_class"] = d.pop("class")
+    return _ROAD_CLASS[kind](**d)
+
+
+def _road_task(road: Any) -> dict[str, Any]:
+    """A picklable description of a point's road for a worker (a profile travels as arrays,
+    so workers need no shared file system)."""
+    if isinstance(road, ProfileRoad):
+        return {"type": "profile", "x": road.x, "left": road.left, "right": road.right,
+                "outside": road.outside}  # fmt: skip
+    return _section_from_object("road", road)
+
+
+def _run_call(call: dict[str, Any], threads: int | None) -> Any:
+    # the validity warning is given once by sweep(), from its thread, not by each worker
+    act, noise = call.get("actuator"), call.get("sensor_noise")
+    b = _run_batch(
+        car=[Vehicle(**c) for c in call["cars"]],
+        controller=[_build_controller(c) for c in call["controllers"]],
+        road=_build_road(call["road"]),
+        n_roads=call["n"],
+        seed=call["seed"],
+        speed=call["speeds"],
+        duration=call["duration"],
+        dt=call["dt"],
+        threads=threads,
+        progress=False,
+        record=None,
+        decimate=1,
+        warmup=call["warmup"],
+        seat=tuple(call["seat"]),
+        lanes=8,
+        first_road=call["first_road"],
+        actuator=None if act is None else Actuator(**act),
+        sensor_noise=None if noise is None else SensorNoise(**noise),
+    )
+    return b.metrics
+
+
+def run_chunk(task: dict[str, Any]) -> dict[str, Any]:
+    """Compute one chunk (runs in a worker: plain dicts in, numpy arrays out).
+
+    Many small ``batch`` calls run on a thread pool (each single-threaded): a batch call has
+    a fixed ~0.1 s latency, which the pool overlaps.
+    """
+    import pandas as pd
+
+    calls = task["calls"]
+    threads = task.get("threads")
+    if len(calls) == 1:
+        frames = [_run_call(calls[0], threads)]
+    else:
+        width = min(len(calls), 32)
+        with ThreadPoolExecutor(width) as pool:
+            frames = list(pool.map(lambda c: _run_call(c, 1), calls))
+    df = pd.concat(frames, ignore_index=True)
+    cols = {c: df[c].to_numpy() for c in df.columns}
+    cols["comfort"] = df["comfort"].astype(object).to_numpy()
+    cols["divergence"] = df["divergence"].astype(object).to_numpy()
+    return {"chunk": task["chunk"], "columns": cols, "names": list(df.columns)}
