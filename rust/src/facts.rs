@@ -5,7 +5,8 @@ use damperx::{
     actuator::SensorNoise,
     comfort::{self, Weighting},
     ensemble::{self, Quantity},
-    iso8608 as iso, linear, metrics, road,
+    linear, metrics, road,
+    road::iso8608 as iso,
     vehicle::{self, TyreModel},
 };
 use pyo3::prelude::*;

@@ -3,7 +3,7 @@
 //! the car's track when the road gives none.
 
 use damperx::{
-    iso8608::{Coherence, Iso8608, RandomRoad, RoadClass},
+    road::iso8608::{Coherence, Iso8608, RandomRoad, RoadClass},
     AnyRoad, BumpRoad, Error, ProfileRoad, SineRoad,
 };
 use numpy::{PyArray1, PyReadonlyArray1};
