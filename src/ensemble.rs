@@ -39,7 +39,7 @@ pub enum Quantity {
     Road,
     BodyAccel,
     SuspensionTravel,
-    TireForce,
+    TyreLoad,
     SeatAccel,
 }
 
@@ -51,7 +51,7 @@ impl Quantity {
         Quantity::Road,
         Quantity::BodyAccel,
         Quantity::SuspensionTravel,
-        Quantity::TireForce,
+        Quantity::TyreLoad,
         Quantity::SeatAccel,
     ];
 
@@ -63,7 +63,7 @@ impl Quantity {
             Quantity::Road => "road",
             Quantity::BodyAccel => "body_accel",
             Quantity::SuspensionTravel => "suspension_travel",
-            Quantity::TireForce => "tire_force",
+            Quantity::TyreLoad => "tyre_load",
             Quantity::SeatAccel => "seat_accel",
         }
     }
@@ -75,13 +75,13 @@ impl Quantity {
             "road" => Quantity::Road,
             "body_accel" => Quantity::BodyAccel,
             "suspension_travel" => Quantity::SuspensionTravel,
-            "tire_force" => Quantity::TireForce,
+            "tyre_load" => Quantity::TyreLoad,
             "seat_accel" => Quantity::SeatAccel,
             other => {
                 return Err(Error::invalid(
                     "record",
                     other,
-                    "states, forces, road, body_accel, suspension_travel, tire_force or \
+                    "states, forces, road, body_accel, suspension_travel, tyre_load or \
                      seat_accel",
                 ))
             }
@@ -240,7 +240,7 @@ impl<T: Real> Observer<T> for Recorder {
                     Quantity::SuspensionTravel => {
                         out.extend(p.suspension_travel(x).iter().map(|v| v.lane(l)))
                     }
-                    Quantity::TireForce => out.extend(p.tyre_load(x, w).iter().map(|v| v.lane(l))),
+                    Quantity::TyreLoad => out.extend(p.tyre_load(x, w).iter().map(|v| v.lane(l))),
                     Quantity::SeatAccel => out.push(
                         dx[1].lane(l) - self.seat.0 * dx[3].lane(l) + self.seat.1 * dx[5].lane(l),
                     ),

@@ -75,14 +75,14 @@ pub fn metric_names() -> Vec<String> {
         v.push(format!("{b}_rms"));
         v.push(format!("{b}_peak"));
     }
-    for q in ["travel", "tire_load", "force"] {
+    for q in ["travel", "tyre_load", "force"] {
         for c in CORNERS {
             v.push(format!("{q}_rms_{c}"));
             v.push(format!("{q}_peak_{c}"));
         }
     }
     for c in CORNERS {
-        v.push(format!("tire_load_ratio_{c}"));
+        v.push(format!("tyre_load_ratio_{c}"));
     }
     for c in CORNERS {
         v.push(format!("power_mean_{c}"));
@@ -134,9 +134,9 @@ const METRIC_UNITS: &[(&str, &str)] = &[
     ("roll_accel_peak", "rad/s^2"),
     ("travel_rms", "m"),
     ("travel_peak", "m"),
-    ("tire_load_rms", "N"),
-    ("tire_load_peak", "N"),
-    ("tire_load_ratio", "1"),
+    ("tyre_load_rms", "N"),
+    ("tyre_load_peak", "N"),
+    ("tyre_load_ratio", "1"),
     ("force_rms", "N"),
     ("force_peak", "N"),
     ("power_mean", "W"),

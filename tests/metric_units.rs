@@ -25,7 +25,7 @@ fn units_follow_the_quantities() {
         ("travel_peak_rl", "m"),
         ("force_peak", "N"),
         ("force_peak_fr", "N"),
-        ("tire_load_ratio_rr", "1"),
+        ("tyre_load_ratio_rr", "1"),
         ("power_mean_fl", "W"),
         ("seat_vdv", "m/s^1.75"),
         ("msdv", "m/s^1.5"),

@@ -4,14 +4,28 @@ The 7-DOF full car of "Active Damper Control System Based on LMFC" (MODEL.md), i
 RK4 in a Rust engine, with passive, PD and LMFC-PD control over two-track roads.
 """
 
-from . import crg, iso2631, labelled, linear, plot, roads, roughness, seeding, units
+import warnings
+
+from . import (
+    actuator,
+    comfort,
+    crg,
+    facts,
+    labelled,
+    linear,
+    plot,
+    roads,
+    roughness,
+    seeding,
+    units,
+)
 from .compare import Comparison, compare
 from .batch import Batch, Traces, batch
 from .facts import DEFAULT_SEAT, RECORDABLE
-from .units import METRIC_UNITS, metric_unit
+from .units import METRIC_UNITS, RENAMED, metric_unit
 from ._native import DEFAULT_NOISE_BANDWIDTH, MIN_STEPS_PER_PERIOD, STABILITY_TOLERANCE, __version__
 from .controllers import LMFC, PD, Passive, Reference, Skyhook, StateFeedback, lqr
-from .hardware import Actuator, SensorNoise
+from .actuator import Actuator, SensorNoise
 from .errors import (
     DamperxError,
     DivergenceError,
@@ -55,6 +69,7 @@ __all__ = [
     "RECORDABLE",
     "metric_unit",
     "METRIC_UNITS",
+    "RENAMED",
     "Traces",
     "seeding",
     "units",
@@ -67,7 +82,9 @@ __all__ = [
     "STATE_NAMES",
     "CORNERS",
     "linear",
-    "iso2631",
+    "comfort",
+    "actuator",
+    "facts",
     "plot",
     "compare",
     "Comparison",
@@ -100,3 +117,17 @@ __all__ += [
     "evaluate",
     "OptimizeResult",
 ]
+
+
+# Names renamed to one name per concept (the engine's); the old ones still work for one release.
+_RENAMED_MODULES = {"iso2631": "comfort", "hardware": "actuator"}
+
+
+def __getattr__(name: str) -> object:
+    """``damperx.iso2631`` and ``damperx.hardware``: deprecated aliases of the renamed modules."""
+    if name in _RENAMED_MODULES:
+        new = _RENAMED_MODULES[name]
+        warnings.warn(f"damperx.{name} is deprecated: it is now damperx.{new}", DeprecationWarning,
+                      stacklevel=2)  # fmt: skip
+        return globals()[new]
+    raise AttributeError(f"module 'damperx' has no attribute {name!r}")

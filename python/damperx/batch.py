@@ -10,14 +10,14 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from .errors import param_error as _param_error
+from .actuator import Actuator, SensorNoise
+from .errors import param_error
 from .labelled import Traces, batch_dataset
 from .run import CORNERS, Run, _warn_liftoff
 from .seeding import SeedLike
 from .spec import DEFAULT_SEAT, RECORDABLE, _int, batch_spec, divergence_text
 from .summary import summary_table
 from .units import label
-from .hardware import Actuator, SensorNoise
 from .vehicle import Vehicle
 
 __all__ = ["batch", "Batch", "Traces", "DEFAULT_SEAT", "RECORDABLE"]
@@ -104,8 +104,11 @@ class Batch:
         first = int(self._spec["first_road"])
         road = _int("road", road, 0)
         if not first <= road < first + self.n_roads:
-            raise _param_error("road", f"road = {road} is invalid: expected "
-                                       f"{first}..{first + self.n_roads - 1}")  # fmt: skip
+            raise param_error(
+                "road",
+                f"road = {road} is invalid: expected "
+                f"{first}..{first + self.n_roads - 1}",
+            )  # fmt: skip
         data = _native.replay(self._spec, road - first)
         metrics = data.pop("metrics")
         diverged = data.pop("diverged")

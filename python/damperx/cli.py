@@ -15,7 +15,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from ._native import __version__
 from .controllers import LMFC, PD
-from .errors import DamperxError, ParameterError, require
+from .errors import DamperxError, param_error, require
 from .reproduce import reproduce
 from .study import (
     EXAMPLE_STUDY, TABLE2, Study, config_help, evaluate, optimize, pareto, sweep,
@@ -38,8 +38,12 @@ def _sweep(args: argparse.Namespace) -> int:
         print(EXAMPLE_STUDY, end="")
         return 0
     if args.config is None or args.store is None:
-        raise _cli_error("sweep", "give a study TOML and --store FOLDER "
-                                  "(damperx sweep --example prints a study)")  # fmt: skip
+        raise param_error(
+            "sweep",
+            "give a study TOML and --store FOLDER "
+            "(damperx sweep --example prints a study)",
+            keyed=True,
+        )  # fmt: skip
     study = Study.from_toml(args.config)
     executor = None
     client = None
@@ -73,14 +77,22 @@ def _optimize(args: argparse.Namespace) -> int:
     raw.setdefault("run", {}).setdefault("n_roads", 16)
     study = Study(raw)
     if study.n_points != 1:
-        raise _cli_error("optimize", "the scenario of an optimisation must not have axes")
+        raise param_error(
+            "optimize",
+            "the scenario of an optimisation must not have axes",
+            keyed=True,
+        )
     car, _, road = study.objects[0]
     p = study.points[0]
     known = {"controller", "objective", "objective_stat", "max_force", "max_travel",
              "constraint_stat", "params", "x0", "bounds", "method", "maxiter", "tol", "pareto"}
     for k in opt:
         if k not in known:
-            raise _cli_error(f"optimize.{k}", f"unknown key (expected one of {sorted(known)})")
+            raise param_error(
+                f"optimize.{k}",
+                f"unknown key (expected one of {sorted(known)})",
+                keyed=True,
+            )
     kw = dict(n_roads=study.n_roads, seed=study.seed, speed=p["speed"],
               duration=p["duration"], dt=p["dt"])  # fmt: skip
     kind = opt.pop("controller", "lmfc")
@@ -112,10 +124,6 @@ def _paper(kind: str) -> object:
     return LMFC() if kind == "lmfc" else PD()
 
 
-def _cli_error(key: str, msg: str) -> Exception:
-    err = ParameterError(f"{key}: {msg}")
-    err.parameter = key
-    return err
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -8,11 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import param_error
 from .seeding import master_seed
 from .batch import batch
 from .summary import NOT_METRICS, column_stats
-from .units import label, metric_unit
+from .units import current_name, label, metric_unit
 
 __all__ = ["compare", "Comparison", "DEFAULT_METRICS"]
 
@@ -26,8 +26,8 @@ DEFAULT_METRICS = (
     "pitch_aw",
     "roll_aw",
     "msdv",
-    "tire_load_ratio_fl",
-    "tire_load_ratio_rl",
+    "tyre_load_ratio_fl",
+    "tyre_load_ratio_rl",
     "travel_rms_fl",
     "travel_rms_rl",
     "force_peak",
@@ -35,10 +35,6 @@ DEFAULT_METRICS = (
 )
 
 
-def _error(name: str, msg: str) -> ParameterError:
-    err = ParameterError(msg)
-    err.parameter = name
-    return err
 
 
 class Comparison:
@@ -61,14 +57,15 @@ class Comparison:
 
     def _controller(self, param: str, name: Any) -> str:
         if name not in self.metrics:
-            raise _error(param, f"{param} = {name!r} is invalid: expected one of {self.names}")
+            raise param_error(param, f"{param} = {name!r} is invalid: expected one of {self.names}")
         return name
 
     def _metric(self, param: str, metric: Any) -> str:
+        metric = current_name(metric, stacklevel=4)
         cols = self.metrics[self.names[0]].columns
         ok = isinstance(metric, str) and metric in cols and metric not in NOT_METRICS
         if not ok:
-            raise _error(
+            raise param_error(
                 param,
                 f"{param} = {metric!r} is invalid: expected a numeric column of batch.metrics",
             )
@@ -106,7 +103,7 @@ class Comparison:
         import pandas as pd
 
         if len(self.names) < 2 and (base is None or other is None):
-            raise _error("other", "other: a paired comparison needs two controllers")
+            raise param_error("other", "other: a paired comparison needs two controllers")
         base = self._controller("base", self.names[0] if base is None else base)
         other = self._controller("other", self.names[1] if other is None else other)
         metric = self._metric("metric", metric)
@@ -231,13 +228,16 @@ def compare(
         :func:`damperx.batch` refuses.
     """
     if not isinstance(controllers, Mapping) or len(controllers) == 0:
-        raise _error("controllers", "controllers: needs a non-empty dict of name -> controller")
+        raise param_error(
+            "controllers",
+            "controllers: needs a non-empty dict of name -> controller",
+        )
     for k in controllers:
         if not isinstance(k, str):
-            raise _error("controllers", f"controllers: names must be strings, got {k!r}")
+            raise param_error("controllers", f"controllers: names must be strings, got {k!r}")
     for bad in ("controller", "n_roads", "seed", "car", "road"):
         if bad in batch_kwargs:
-            raise _error(bad, f"{bad}: given twice (compare sets it for every controller)")
+            raise param_error(bad, f"{bad}: given twice (compare sets it for every controller)")
     # one master seed for every controller: a Generator is drawn from once, not once each,
     # so all controllers drive the same roads
     seed = master_seed(seed)

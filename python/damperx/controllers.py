@@ -10,7 +10,7 @@ import numpy as np
 
 from . import _native
 from .checks import NativeHandle
-from .errors import ParameterError, check_real
+from .errors import check_real, param_error
 from .facts import STATE_NAMES
 
 __all__ = ["Passive", "PD", "LMFC", "Skyhook", "StateFeedback", "lqr", "Reference", "Controller"]
@@ -112,12 +112,11 @@ class LMFC(_ControlLaw):
         for name, given, value in (("ku", self.ku, ku), ("kpm", self.kpm, kpm)):
             given = check_real(name, given)
             if not np.isnan(given) and not np.isclose(given, value, rtol=1e-9, atol=1e-12):
-                err = ParameterError(
+                raise param_error(
+                    name,
                     f"{name} = {given} is inconsistent with kp, kd, am, bm, km: "
-                    f"the design relations give {name} = {value}"
+                    f"the design relations give {name} = {value}",
                 )
-                err.parameter = name
-                raise err
             object.__setattr__(self, name, float(value))
 
     def _spec(self) -> dict[str, Any]:
@@ -164,9 +163,7 @@ class StateFeedback(_ControlLaw):
     def __init__(self, K: Any) -> None:
         k = np.ascontiguousarray(K, dtype=np.float64)
         if k.shape != (4, 14):
-            err = ParameterError(f"K must have shape (4, 14), got {k.shape}")
-            err.parameter = "K"
-            raise err
+            raise param_error("K", f"K must have shape (4, 14), got {k.shape}")
         k.flags.writeable = False
         self.K = k
         self._to_native()
@@ -222,20 +219,17 @@ def lqr(car: Any, weights: dict[str, float] | None = None, r: float = 1e-4) -> S
 
     r = check_real("r", r)
     if not (np.isfinite(r) and r > 0):
-        err = ParameterError(f"r = {r} is invalid: expected a finite number > 0")
-        err.parameter = "r"
-        raise err
+        raise param_error("r", f"r = {r} is invalid: expected a finite number > 0")
     w = dict(LQR_DEFAULT_WEIGHTS)
     for key, val in (weights or {}).items():
         if key not in w and key not in STATE_NAMES:
-            err = ParameterError(f"weights: unknown state {key!r}")
-            err.parameter = "weights"
-            raise err
+            raise param_error("weights", f"weights: unknown state {key!r}")
         w[key] = check_real(f"weights[{key}]", val)
         if not (np.isfinite(w[key]) and w[key] >= 0):
-            err = ParameterError(f"weights[{key}] = {val} is invalid: expected a finite number >= 0")
-            err.parameter = "weights"
-            raise err
+            raise param_error(
+                "weights",
+                f"weights[{key}] = {val} is invalid: expected a finite number >= 0",
+            )
     q = np.empty(14)
     for i, name in enumerate(STATE_NAMES):
         generic = "wheel_rate" if name.endswith("_rate") and name.startswith("wheel") else (
@@ -269,11 +263,10 @@ class Reference:
         t_arr = np.ascontiguousarray(t, dtype=np.float64).reshape(-1)
         v_arr = np.ascontiguousarray(values, dtype=np.float64)
         if v_arr.ndim != 2 or v_arr.shape[1] != 3 or v_arr.shape[0] != t_arr.shape[0]:
-            err = ParameterError(
-                f"reference values must have shape ({t_arr.shape[0]}, 3), got {v_arr.shape}"
+            raise param_error(
+                "reference",
+                f"reference values must have shape ({t_arr.shape[0]}, 3), got {v_arr.shape}",
             )
-            err.parameter = "reference"
-            raise err
         _native.check_reference(t_arr, v_arr)
         self.t = t_arr
         self.values = v_arr

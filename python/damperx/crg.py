@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import param_error
 
 __all__ = ["CRGSurface", "read_crg"]
 
@@ -86,9 +86,12 @@ class CRGSurface:
         out = []
         for name, vv in (("left", v_left), ("right", v_right)):
             if not self.v[0] <= vv <= self.v[-1]:
-                raise _err(f"{self.path}: the {name} track at v = {vv:g} m is outside the long "
-                           f"sections (v = {self.v[0]:g} .. {self.v[-1]:g} m); choose offset "
-                           "and track inside", "offset")  # fmt: skip
+                raise param_error(
+                    "offset",
+                    f"{self.path}: the {name} track at v = {vv:g} m is outside the long "
+                    f"sections (v = {self.v[0]:g} .. {self.v[-1]:g} m); choose offset "
+                    "and track inside",
+                )  # fmt: skip
             if self.v.size == 1:
                 cols, w = [0], 0.0
             else:
@@ -101,28 +104,30 @@ class CRGSurface:
             if bad.any():
                 if missing != "interpolate":
                     k = int(np.flatnonzero(bad)[0])
-                    raise _err(f"{self.path} line {int(self.data_lines[k])}: a value the {name} "
-                               f"track (v = {vv:g} m) needs is missing at u = {self.u[k]:g} m; "
-                               "from_crg(..., missing='interpolate') fills gaps along u")  # fmt: skip
+                    raise param_error(
+                        "path",
+                        f"{self.path} line {int(self.data_lines[k])}: a value the {name} "
+                        f"track (v = {vv:g} m) needs is missing at u = {self.u[k]:g} m; "
+                        "from_crg(..., missing='interpolate') fills gaps along u",
+                    )  # fmt: skip
                 good = ~bad
                 if not good.any():
-                    raise _err(f"{self.path}: every value of the {name} track is missing")
+                    raise param_error(
+                        "path",
+                        f"{self.path}: every value of the {name} track is missing",
+                    )
                 z = np.interp(self.u, self.u[good], z[good])
             out.append(np.asarray(z, dtype=np.float64))
         return out[0], out[1]
 
 
-def _err(msg: str, parameter: str = "path") -> ParameterError:
-    e = ParameterError(msg)
-    e.parameter = parameter
-    return e
 
 
 def _real(path: str, line: int, key: str, text: str) -> float:
     try:
         return float(text)
     except ValueError:
-        raise _err(f"{path} line {line}: {key} = {text!r} is not a number") from None
+        raise param_error("path", f"{path} line {line}: {key} = {text!r} is not a number") from None
 
 
 def read_crg(path: str | os.PathLike[str]) -> CRGSurface:
@@ -151,8 +156,11 @@ def read_crg(path: str | os.PathLike[str]) -> CRGSurface:
             break
         pos = end + 1
     if sep is None:
-        raise _err(f"{path}: no road data: the $$$$ separator line before the data block is "
-                   "missing (is this an OpenCRG file?)")  # fmt: skip
+        raise param_error(
+            "path",
+            f"{path}: no road data: the $$$$ separator line before the data block is "
+            "missing (is this an OpenCRG file?)",
+        )  # fmt: skip
     header_text = raw[:pos].decode("latin-1").splitlines()
     params: dict[str, tuple[str, int]] = {}
     channels: list[tuple[str, str, int]] = []
@@ -170,34 +178,52 @@ def read_crg(path: str | os.PathLike[str]) -> CRGSurface:
             seen_blocks.add(name)
             if name in ("ROAD_CRG_MODS", "ROAD_CRG_FILE"):
                 what = "modifiers" if name == "ROAD_CRG_MODS" else "a reference to another file"
-                raise _err(f"{path} line {i}: ${name} ({what}) is not supported; apply it with "
-                           "the OpenCRG tools and save the result")  # fmt: skip
+                raise param_error(
+                    "path",
+                    f"{path} line {i}: ${name} ({what}) is not supported; apply it with "
+                    "the OpenCRG tools and save the result",
+                )  # fmt: skip
             continue
         text = line.split("!")[0].strip()
         if not text or block in (None, "CT", "ROAD_CRG_OPTS", "ROAD_CRG_MPRO"):
             continue
         if block == "ROAD_CRG":
             if "=" not in text:
-                raise _err(f"{path} line {i}: expected KEY = value in $ROAD_CRG, got {text!r}")
+                raise param_error(
+                    "path",
+                    f"{path} line {i}: expected KEY = value in $ROAD_CRG, got {text!r}",
+                )
             key, value = (s.strip() for s in text.split("=", 1))
             params[key.upper()] = (value, i)
         elif block == "KD_DEFINITION":
             if text.startswith("#:"):
                 fmt, fmt_line = text[2:].strip().upper(), i
                 if fmt not in _FORMATS:
-                    raise _err(f"{path} line {i}: data format {fmt!r} is not one of "
-                               f"{', '.join(_FORMATS)}")  # fmt: skip
+                    raise param_error(
+                        "path",
+                        f"{path} line {i}: data format {fmt!r} is not one of "
+                        f"{', '.join(_FORMATS)}",
+                    )  # fmt: skip
             elif text.startswith("D:"):
                 if "," not in text:
-                    raise _err(f"{path} line {i}: a channel needs 'D:name,unit', got {text!r}")
+                    raise param_error(
+                        "path",
+                        f"{path} line {i}: a channel needs 'D:name,unit', got {text!r}",
+                    )
                 name, unit = (s.strip() for s in text[2:].split(",", 1))
                 channels.append((" ".join(name.split()), unit.split(",")[0].strip(), i))
             elif text.startswith("U:"):
                 continue  # a virtual channel, for viewing only
             else:
-                raise _err(f"{path} line {i}: unexpected line in $KD_Definition: {text!r}")
+                raise param_error(
+                    "path",
+                    f"{path} line {i}: unexpected line in $KD_Definition: {text!r}",
+                )
     if "KD_DEFINITION" not in seen_blocks or not channels:
-        raise _err(f"{path}: no $KD_Definition block with D: channels before the data")
+        raise param_error(
+            "path",
+            f"{path}: no $KD_Definition block with D: channels before the data",
+        )
     del fmt_line
 
     def param(key: str, default: float | None = None) -> float | None:
@@ -215,14 +241,20 @@ def read_crg(path: str | os.PathLike[str]) -> CRGSurface:
         m_at, m_k = _SECTION_AT.match(low), _SECTION_K.match(low)
         if m_at or m_k:
             if unit != "m":
-                raise _err(f"{path} line {line}: long sections are in m, got unit {unit!r}")
+                raise param_error(
+                    "path",
+                    f"{path} line {line}: long sections are in m, got unit {unit!r}",
+                )
             if m_at:
                 v = _real(path, line, "v", m_at.group(1))
             else:
                 right, inc = param("LONG_SECTION_V_RIGHT"), param("LONG_SECTION_V_INCREMENT")
                 if right is None or inc is None:
-                    raise _err(f"{path} line {line}: numbered long sections need "
-                               "LONG_SECTION_V_RIGHT and LONG_SECTION_V_INCREMENT in $ROAD_CRG")  # fmt: skip
+                    raise param_error(
+                        "path",
+                        f"{path} line {line}: numbered long sections need "
+                        "LONG_SECTION_V_RIGHT and LONG_SECTION_V_INCREMENT in $ROAD_CRG",
+                    )  # fmt: skip
                 v = right + (int(m_k.group(1)) - 1) * inc
             v_list.append(v)
             section_cols.append(c)
@@ -230,13 +262,13 @@ def read_crg(path: str | os.PathLike[str]) -> CRGSurface:
                      "reference line phi", "reference line x", "reference line y"):  # fmt: skip
             role[low.split()[-1]] = c
         else:
-            raise _err(f"{path} line {line}: unknown channel {name!r}")
+            raise param_error("path", f"{path} line {line}: unknown channel {name!r}")
     if not section_cols:
-        raise _err(f"{path}: no long section channel (D:long section ...,m)")
+        raise param_error("path", f"{path}: no long section channel (D:long section ...,m)")
     v_arr = np.array(v_list)
     order = np.argsort(v_arr, kind="stable")
     if np.any(np.diff(v_arr[order]) <= 0):
-        raise _err(f"{path}: two long sections at the same v")
+        raise param_error("path", f"{path}: two long sections at the same v")
 
     # data block
     nch = len(channels)
@@ -247,8 +279,11 @@ def read_crg(path: str | os.PathLike[str]) -> CRGSurface:
     expect = None
     if end_u is not None and inc_u is not None:
         if not inc_u > 0:
-            raise _err(f"{path} line {params['REFERENCE_LINE_INCREMENT'][1]}: "
-                       f"REFERENCE_LINE_INCREMENT = {inc_u:g} must be > 0")  # fmt: skip
+            raise param_error(
+                "path",
+                f"{path} line {params['REFERENCE_LINE_INCREMENT'][1]}: "
+                f"REFERENCE_LINE_INCREMENT = {inc_u:g} must be > 0",
+            )  # fmt: skip
         expect = int(round((end_u - start_u) / inc_u)) + 1
     if kind == "text":
         values, lines = _text_rows(path, data, nch, width, n_header + 1)
@@ -258,42 +293,60 @@ def read_crg(path: str | os.PathLike[str]) -> CRGSurface:
         values = flat[: n_rows * nch].reshape(n_rows, nch)
         if expect is not None:
             if n_rows < expect:
-                raise _err(f"{path} line {n_header}: the binary data holds {n_rows} rows of "
-                           f"{nch} channels, the header's u grid needs {expect}")  # fmt: skip
+                raise param_error(
+                    "path",
+                    f"{path} line {n_header}: the binary data holds {n_rows} rows of "
+                    f"{nch} channels, the header's u grid needs {expect}",
+                )  # fmt: skip
             values = values[:expect]
         else:  # the last record is padded with NaN
             while len(values) and np.isnan(values[-1]).all():
                 values = values[:-1]
         lines = np.full(len(values), n_header)
     if expect is not None and kind == "text" and len(values) != expect:
-        raise _err(f"{path} line {n_header + 1}: {len(values)} data rows, but the header's u "
-                   f"grid ({start_u:g} .. {end_u:g} m by {inc_u:g} m) has {expect}")  # fmt: skip
+        raise param_error(
+            "path",
+            f"{path} line {n_header + 1}: {len(values)} data rows, but the header's u "
+            f"grid ({start_u:g} .. {end_u:g} m by {inc_u:g} m) has {expect}",
+        )  # fmt: skip
     if len(values) < 2:
-        raise _err(f"{path}: the data block needs at least 2 rows, got {len(values)}")
+        raise param_error(
+            "path",
+            f"{path}: the data block needs at least 2 rows, got {len(values)}",
+        )
     if "u" in role:
         u = values[:, role["u"]]
     elif inc_u is not None:
         u = start_u + inc_u * np.arange(len(values))
     else:
-        raise _err(f"{path}: no u grid: give REFERENCE_LINE_INCREMENT in $ROAD_CRG or a "
-                   "D:reference line u,m channel")  # fmt: skip
+        raise param_error(
+            "path",
+            f"{path}: no u grid: give REFERENCE_LINE_INCREMENT in $ROAD_CRG or a "
+            "D:reference line u,m channel",
+        )  # fmt: skip
     if not (np.isfinite(u).all() and np.all(np.diff(u) > 0)):
         k = int(np.argmax(~np.isfinite(u[1:]) | (np.diff(u) <= 0))) + 1
-        raise _err(f"{path} line {int(lines[k])}: u must increase, got u = {u[k]!r}")
+        raise param_error("path", f"{path} line {int(lines[k])}: u must increase, got u = {u[k]!r}")
     z = values[:, section_cols][:, order]
     z_ref = np.full(len(u), param("REFERENCE_LINE_START_Z", 0.0))
     if "slope" in role:
         s = values[:, role["slope"]]
         if not np.isfinite(s).all():
             k = int(np.flatnonzero(~np.isfinite(s))[0])
-            raise _err(f"{path} line {int(lines[k])}: the reference line slope is missing")
+            raise param_error(
+                "path",
+                f"{path} line {int(lines[k])}: the reference line slope is missing",
+            )
         z_ref = z_ref + np.concatenate([[0.0], np.cumsum(0.5 * (s[1:] + s[:-1]) * np.diff(u))])
     z = z + z_ref[:, None]
     if "banking" in role:
         b = values[:, role["banking"]]
         if not np.isfinite(b).all():
             k = int(np.flatnonzero(~np.isfinite(b))[0])
-            raise _err(f"{path} line {int(lines[k])}: the reference line banking is missing")
+            raise param_error(
+                "path",
+                f"{path} line {int(lines[k])}: the reference line banking is missing",
+            )
         z = z + b[:, None] * v_arr[order][None, :]
     return CRGSurface(u=np.ascontiguousarray(u), v=v_arr[order], z=np.ascontiguousarray(z),
                       data_lines=np.asarray(lines, dtype=np.int64),
@@ -311,8 +364,11 @@ def _text_rows(
         recs.pop()
     per_row = -(-nch // per)
     if len(recs) % per_row:
-        raise _err(f"{path} line {first_line + len(recs) - 1}: the data ends inside a row "
-                   f"({nch} channels take {per_row} records per row)")  # fmt: skip
+        raise param_error(
+            "path",
+            f"{path} line {first_line + len(recs) - 1}: the data ends inside a row "
+            f"({nch} channels take {per_row} records per row)",
+        )  # fmt: skip
     rows = np.empty((len(recs) // per_row, nch))
     lines = np.empty(len(rows), dtype=np.int64)
     for r in range(len(rows)):
@@ -322,8 +378,11 @@ def _text_rows(
             rec = recs[r * per_row + k].rstrip("\r\n")
             n_here = min(per, nch - c)
             if len(rec.rstrip()) > n_here * width:
-                raise _err(f"{path} line {first_line + r * per_row + k}: more than {n_here} "
-                           f"numbers of {width} characters")  # fmt: skip
+                raise param_error(
+                    "path",
+                    f"{path} line {first_line + r * per_row + k}: more than {n_here} "
+                    f"numbers of {width} characters",
+                )  # fmt: skip
             for j in range(n_here):
                 field = rec[j * width : (j + 1) * width].strip()
                 if field.startswith("*"):
@@ -332,8 +391,10 @@ def _text_rows(
                     try:
                         rows[r, c] = float(field)
                     except ValueError:
-                        raise _err(f"{path} line {first_line + r * per_row + k}: field {j + 1} "
-                                   f"({field!r}) is not a number of {width} characters"
-                                   ) from None  # fmt: skip
+                        raise param_error(
+                            "path",
+                            f"{path} line {first_line + r * per_row + k}: field {j + 1} "
+                            f"({field!r}) is not a number of {width} characters",
+                        ) from None  # fmt: skip
                 c += 1
     return rows, lines

@@ -90,9 +90,13 @@ def require(module: str, extra: str, what: str) -> Any:
         ) from None
 
 
-def param_error(name: str, msg: str) -> ParameterError:
-    """A :class:`ParameterError` with message ``msg`` naming the input ``name``."""
-    err = ParameterError(msg)
+def param_error(
+    name: str, msg: str, cls: type[ParameterError] = ParameterError, *, keyed: bool = False
+) -> ParameterError:
+    """The one way damperx builds an input error: a ``cls`` (a :class:`ParameterError`) with
+    message ``msg`` (``"name: msg"`` when ``keyed``, as a study's ``section.key`` errors read)
+    whose ``parameter`` names the input ``name``."""
+    err = cls(f"{name}: {msg}" if keyed else msg)
     err.parameter = name
     return err
 
@@ -100,7 +104,5 @@ def param_error(name: str, msg: str) -> ParameterError:
 def check_real(name: str, value: object) -> float:
     """``value`` as a float, refusing bools, strings and other non-numbers by name."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        err = ParameterError(f"{name} = {value!r} is invalid: expected a real number")
-        err.parameter = name
-        raise err
+        raise param_error(name, f"{name} = {value!r} is invalid: expected a real number")
     return float(value)

@@ -21,6 +21,7 @@ from collections.abc import Iterator, Mapping
 
 from .errors import param_error, require
 from .facts import CORNERS, STATE_NAMES, STATE_UNITS
+from .units import current_name
 
 __all__ = ["Traces", "CORNERS", "state_units", "dataset", "batch_dataset"]
 
@@ -46,7 +47,7 @@ _LAYOUT: dict[str, tuple[Any, str | None, Any, str]] = {
     ),
     "suspension_travel": ("suspension_travel", "corner", "m",
                           "body-to-wheel deflection, positive extending"),
-    "tire_force": ("tire_force", "corner", "N", "dynamic tyre load, positive compressing"),
+    "tyre_load": ("tyre_load", "corner", "N", "dynamic tyre load, positive compressing"),
     "seat_accel": ("seat_accel", None, "m/s^2", "vertical acceleration at the seat"),
     "reference_model": (
         tuple(f"xm_{m}" for m in _MODES), None, ("m", "rad", "rad"),
@@ -144,7 +145,7 @@ class Traces(Mapping[str, np.ndarray]):
         self._owner = owner
 
     def __getitem__(self, key: str) -> np.ndarray:
-        return self._arrays[key]
+        return self._arrays[current_name(key)]
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._arrays)

@@ -20,10 +20,19 @@ import numpy as np
 
 from . import _native
 from .controllers import LMFC, PD, Controller, Passive
-from .errors import check_real
-from .errors import param_error as _param_error
+from .errors import check_real, param_error
 from .roads import ISO8608Road
-from .facts import CORNERS, DEFAULT_SEAT, INPUT_NAMES, ISO8608_CLASSES, ISO8608_N0, K_PITCH, K_ROLL, STATE_NAMES
+from .facts import (
+    CORNERS,
+    DEFAULT_SEAT,
+    INPUT_NAMES,
+    ISO8608_CLASSES,
+    ISO8608_N0,
+    K_PITCH,
+    K_ROLL,
+    STATE_NAMES,
+)
+from .units import current_name
 from .vehicle import Vehicle
 
 __all__ = [
@@ -51,7 +60,7 @@ _N_INPUT = len(INPUT_NAMES)
 OUTPUT_NAMES = (
     ("heave", "pitch", "roll", "heave_accel", "pitch_accel", "roll_accel", "seat_accel")
     + tuple(f"travel_{c}" for c in CORNERS)
-    + tuple(f"tire_load_{c}" for c in CORNERS)
+    + tuple(f"tyre_load_{c}" for c in CORNERS)
     + tuple(f"force_{c}" for c in CORNERS)
 )
 _UNITS = ("m", "rad", "rad", "m/s^2", "rad/s^2", "rad/s^2", "m/s^2") + ("m",) * 4 + ("N",) * 8
@@ -62,17 +71,18 @@ WEAK_DAMPING = 0.05
 
 def _check_pair(vehicle: Any, controller: Any) -> None:
     if not isinstance(vehicle, Vehicle):
-        raise _param_error("car", f"car must be a Vehicle, got {type(vehicle).__name__}")
+        raise param_error("car", f"car must be a Vehicle, got {type(vehicle).__name__}")
     if not hasattr(controller, "_to_native"):
-        raise _param_error(
-            "controller", f"controller must be a damperx controller, got {type(controller).__name__}"
+        raise param_error(
+            "controller",
+            f"controller must be a damperx controller, got {type(controller).__name__}",
         )
 
 
 def _positive(name: str, value: Any) -> float:
     v = check_real(name, value)
     if not (math.isfinite(v) and v > 0):
-        raise _param_error(name, f"{name} = {v!r} is invalid: expected a finite number > 0")
+        raise param_error(name, f"{name} = {v!r} is invalid: expected a finite number > 0")
     return v
 
 
@@ -127,11 +137,13 @@ class Outputs:
 
     def index(self, name: str) -> int:
         """Row of output ``name``."""
+        name = current_name(name, stacklevel=4)
         try:
             return self.names.index(name)
         except ValueError:
-            raise _param_error(
-                "outputs", f"outputs: {name!r} is not one of {list(self.names)}"
+            raise param_error(
+                "outputs",
+                f"outputs: {name!r} is not one of {list(self.names)}",
             ) from None
 
     def select(self, names: Sequence[str] | None) -> Outputs:
@@ -142,7 +154,7 @@ class Outputs:
             names = [names]
         rows = [self.index(n) for n in names]
         if not rows:
-            raise _param_error("outputs", "outputs: needs at least one name")
+            raise param_error("outputs", "outputs: needs at least one name")
         return Outputs(
             tuple(self.names[r] for r in rows),
             tuple(self.units[r] for r in rows),
@@ -212,7 +224,7 @@ _outputs = outputs  # for functions whose ``outputs`` parameter shadows the name
 def _frequencies(f: Any) -> np.ndarray:
     arr = np.asarray(f, dtype=float).reshape(-1)
     if arr.size == 0 or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise _param_error("f", "f must be a non-empty array of finite frequencies > 0 Hz")
+        raise param_error("f", "f must be a non-empty array of finite frequencies > 0 Hz")
     return arr
 
 
@@ -257,7 +269,7 @@ _EXCITATIONS = {
 def _excitation(excitation: Any) -> np.ndarray:
     if isinstance(excitation, str):
         if excitation not in _EXCITATIONS:
-            raise _param_error(
+            raise param_error(
                 "excitation",
                 f"excitation = {excitation!r} is invalid: expected one of "
                 f"{sorted(_EXCITATIONS)} or a (left, right) pair of complex amplitudes",
@@ -268,7 +280,7 @@ def _excitation(excitation: Any) -> np.ndarray:
     except (TypeError, ValueError):
         pair = np.zeros(0)
     if pair.size != 2 or not np.all(np.isfinite(pair)):
-        raise _param_error(
+        raise param_error(
             "excitation",
             f"excitation = {excitation!r} is invalid: expected a name or a (left, right) pair "
             "of finite complex amplitudes",
@@ -434,7 +446,7 @@ def batch_grid_dx(speed: float, dt: float, road: ISO8608Road) -> float:
     _positive("speed", speed)
     _positive("dt", dt)
     if not isinstance(road, ISO8608Road):
-        raise _param_error("road", f"road must be an ISO8608Road, got {type(road).__name__}")
+        raise param_error("road", f"road must be an ISO8608Road, got {type(road).__name__}")
     return road.grid_dx
 
 
@@ -612,7 +624,7 @@ def random_response(
     import pandas as pd
 
     if not isinstance(road, ISO8608Road):
-        raise _param_error("road", f"road must be an ISO8608Road, got {type(road).__name__}")
+        raise param_error("road", f"road must be an ISO8608Road, got {type(road).__name__}")
     full = _outputs(car, controller, seat)
     out = full.select(outputs)
     v = _positive("speed", speed)
@@ -620,8 +632,9 @@ def random_response(
     if f_max is not None:
         f_max = _positive("f_max", f_max)
         if f_max <= lo:
-            raise _param_error(
-                "f_max", f"f_max = {f_max} is invalid: expected > v n_min = {lo:g} Hz"
+            raise param_error(
+                "f_max",
+                f"f_max = {f_max} is invalid: expected > v n_min = {lo:g} Hz",
             )
         hi = min(hi, f_max)
     if grid_dx is not None:
@@ -631,7 +644,7 @@ def random_response(
     lam = np.linalg.eigvals(out.A)
     if np.any(lam.real >= -1e-9 * np.maximum(1.0, np.abs(lam))):
         worst = lam[np.argmax(lam.real)]
-        raise _param_error(
+        raise param_error(
             "controller",
             f"the closed loop is not asymptotically stable (eigenvalue {worst:.4g} rad/s): "
             "there is no stationary response; add dampers (csf, csr, ct) or control",
@@ -693,7 +706,7 @@ def random_response(
 def road_gd_n0(road: ISO8608Road) -> float:
     """Class geometric mean ``Gd(n0)`` of an ISO 8608 road, m^3 (A: 16e-6, x4 per class)."""
     if road.road_class not in ISO8608_CLASSES:
-        raise _param_error("road_class", f"road_class = {road.road_class!r}: expected A-H")
+        raise param_error("road_class", f"road_class = {road.road_class!r}: expected A-H")
     return ISO8608_CLASSES[road.road_class]
 
 
@@ -764,5 +777,7 @@ def plot_frequency_response(
             axes[1, j].set_ylabel("phase (deg)")
             axes[1, j].grid(True, which="both", alpha=0.3)
     axes[0, 0].legend()
-    fig.suptitle(f"{excitation if isinstance(excitation, str) else 'two-track'} road, {speed:g} m/s")
+    fig.suptitle(
+        f"{excitation if isinstance(excitation, str) else 'two-track'} road, {speed:g} m/s"
+    )
     return fig

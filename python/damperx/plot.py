@@ -20,12 +20,13 @@ from typing import Any
 
 import numpy as np
 
-from . import iso2631
+from . import comfort
 from .batch import Batch
 from .compare import Comparison
-from .errors import ParameterError
+from .errors import param_error
 from .facts import CORNERS, DEFAULT_SEAT, STATE_NAMES
 from .run import Run
+from .units import current_name
 
 __all__ = ["seat_psd", "comfort_distribution", "traces", "welch"]
 
@@ -34,10 +35,6 @@ _MS2_COLUMNS = ("vibration_total", "seat_aw", "seat_mtvv", "seat_peak")
 _DEFAULT_TRACES = ("road", "seat_accel", "heave", "pitch", "roll", "forces", "suspension_travel")
 
 
-def _error(name: str, msg: str) -> ParameterError:
-    err = ParameterError(msg)
-    err.parameter = name
-    return err
 
 
 def _figure(nrows: int = 1, ncols: int = 1, height: float = 3.2, width: float = 7.5, **kw: Any):
@@ -72,7 +69,7 @@ def _named(obj: Any, param: str) -> dict[str, Any]:
         return dict(obj.batches)
     if isinstance(obj, Mapping):
         if not obj:
-            raise _error(param, f"{param}: nothing to plot")
+            raise param_error(param, f"{param}: nothing to plot")
         return {str(k): v for k, v in obj.items()}
     if _is_run(obj) or _is_batch(obj):
         obj = [obj]
@@ -85,7 +82,10 @@ def _named(obj: Any, param: str) -> dict[str, Any]:
                 label = f"{label} #{i}"
             out[label] = it
         return out
-    raise _error(param, f"{param}: expected a Run, a Batch, a Comparison, or a dict/list of them")
+    raise param_error(
+        param,
+        f"{param}: expected a Run, a Batch, a Comparison, or a dict/list of them",
+    )
 
 
 def welch(x: Any, fs: float, nperseg: int) -> tuple[np.ndarray, np.ndarray]:
@@ -110,9 +110,9 @@ def welch(x: Any, fs: float, nperseg: int) -> tuple[np.ndarray, np.ndarray]:
     """
     x = np.asarray(x, dtype=np.float64)
     if x.ndim != 1 or x.size < 2:
-        raise _error("signal", "signal: needs at least two samples in one dimension")
+        raise param_error("signal", "signal: needs at least two samples in one dimension")
     if not np.all(np.isfinite(x)):
-        raise _error("signal", "signal: has non-finite samples")
+        raise param_error("signal", "signal: has non-finite samples")
     nperseg = int(min(nperseg, x.size))
     step = nperseg - nperseg // 2
     win = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nperseg) / nperseg)
@@ -144,7 +144,7 @@ def _run_seat(run: Any, seat: Any, warmup: Any) -> tuple[list[np.ndarray], float
 
 def _batch_seat(b: Any, label: str, warmup: Any) -> tuple[list[np.ndarray], float]:
     if b.traces is None or "seat_accel" not in b.traces:
-        raise _error(
+        raise param_error(
             "runs_or_batches",
             f"runs_or_batches: batch {label!r} has no seat_accel trace; run it with "
             "record=['seat_accel'] or pass replayed runs (batch.replay(i))",
@@ -206,7 +206,10 @@ def seat_psd(
     """
     items = _named(runs_or_batches, "runs_or_batches")
     if not (isinstance(resolution, (int, float)) and np.isfinite(resolution) and resolution > 0):
-        raise _error("resolution", f"resolution = {resolution!r} is invalid: expected a number > 0")
+        raise param_error(
+            "resolution",
+            f"resolution = {resolution!r} is invalid: expected a number > 0",
+        )
     if ax is None:
         fig, axes = _figure()
         ax = axes[0, 0]
@@ -218,18 +221,22 @@ def seat_psd(
         elif _is_batch(obj):
             records, fs = _batch_seat(obj, label, warmup)
         else:
-            raise _error("runs_or_batches", f"runs_or_batches: {label!r} is not a Run or a Batch")
+            raise param_error(
+                "runs_or_batches",
+                f"runs_or_batches: {label!r} is not a Run or a Batch",
+            )
         records = [r for r in records if r.size >= 2]
         if not records:
-            raise _error(
-                "runs_or_batches", f"runs_or_batches: {label!r} has no samples after warm-up"
+            raise param_error(
+                "runs_or_batches",
+                f"runs_or_batches: {label!r} has no samples after warm-up",
             )
         nper = max(8, int(round(fs / resolution)))
         psds = [welch(r, fs, nper) for r in records]
         f = psds[0][0]
         pxx = np.mean([p for ff, p in psds if ff.size == f.size], axis=0)
         if weighted:
-            pxx = pxx * np.abs(iso2631.weighting("Wk", f)) ** 2
+            pxx = pxx * np.abs(comfort.weighting("Wk", f)) ** 2
         sel = (f >= frange[0]) & (f <= frange[1]) & (pxx > 0)
         if weighted:
             text = label
@@ -264,9 +271,9 @@ def _metric_frames(obj: Any) -> dict[str, Any]:
             elif isinstance(v, pd.DataFrame):
                 out[str(k)] = v
             else:
-                raise _error("data", f"data: {k!r} is not a Batch")
+                raise param_error("data", f"data: {k!r} is not a Batch")
         return out
-    raise _error("data", "data: expected a Batch, a Comparison or a dict of batches")
+    raise param_error("data", "data: expected a Batch, a Comparison or a dict of batches")
 
 
 def comfort_distribution(
@@ -307,7 +314,7 @@ def comfort_distribution(
     values = {}
     for name, df in frames.items():
         if not isinstance(metric, str) or metric not in df.columns or metric in _LABEL_COLUMNS:
-            raise _error(
+            raise param_error(
                 "metric",
                 f"metric = {metric!r} is invalid: expected a numeric column of batch.metrics",
             )
@@ -315,9 +322,9 @@ def comfort_distribution(
         values[name] = np.sort(v[np.isfinite(v)])
     allv = np.concatenate(list(values.values()))
     if allv.size == 0:
-        raise _error("data", "data: no finite values to plot")
+        raise param_error("data", "data: no finite values to plot")
     if isinstance(bins, bool) or not isinstance(bins, (int, np.integer)) or bins < 1:
-        raise _error("bins", f"bins = {bins!r} is invalid: expected an integer >= 1")
+        raise param_error("bins", f"bins = {bins!r} is invalid: expected an integer >= 1")
     if bands is None:
         bands = metric in ("vibration_total", "seat_aw", "seat_mtvv")
     lo, hi = float(allv.min()), float(allv.max())
@@ -330,13 +337,13 @@ def comfort_distribution(
         hax.hist(v, bins=edges, histtype="step", linewidth=1.5, label=f"{name} (n = {v.size})")
         cax.step(v, np.arange(1, v.size + 1) / v.size, where="post", label=name)
     if bands:
-        shown = [e for e in iso2631.BAND_EDGES if xlim[0] < e < xlim[1]]
+        shown = [e for e in comfort.BAND_EDGES if xlim[0] < e < xlim[1]]
         for e in shown:
             for a in (hax, cax):
                 a.axvline(e, color="0.35", linestyle="--", linewidth=0.9)
         # Name the bands that are on screen, at the middle of their visible part.
-        bounds = (0.0,) + iso2631.BAND_EDGES + (np.inf,)
-        for i, label in enumerate(iso2631.LABELS):
+        bounds = (0.0,) + comfort.BAND_EDGES + (np.inf,)
+        for i, label in enumerate(comfort.LABELS):
             a0, a1 = max(bounds[i], xlim[0]), min(bounds[i + 1], xlim[1])
             if a1 - a0 > 0.06 * (xlim[1] - xlim[0]):
                 hax.text(
@@ -374,18 +381,19 @@ _UNITS = {
     "forces": "N",
     "road": "m",
     "suspension_travel": "m",
-    "tire_force": "N",
+    "tyre_load": "N",
     "wheels": "m",
 }
-_CORNER_ARRAYS = ("forces", "road", "suspension_travel", "tire_force", "wheels")
+_CORNER_ARRAYS = ("forces", "road", "suspension_travel", "tyre_load", "wheels")
 
 
 def _quantity(run: Any, q: str, seat: Any) -> tuple[np.ndarray, list[str]]:
+    q = current_name(q, stacklevel=4)
     if q in ("seat_accel", "seat_accel_wk"):
         s = run.meta.get("seat", DEFAULT_SEAT) if seat is None else seat
         sig = _seat_signal(np.asarray(run.body_accel), s)
         if q == "seat_accel_wk":
-            sig = iso2631.apply(sig, 1.0 / float(run.meta["dt"]), "Wk")
+            sig = comfort.apply(sig, 1.0 / float(run.meta["dt"]), "Wk")
             return sig[:, None], ["Wk-weighted seat"]
         return sig[:, None], ["seat"]
     if q in STATE_NAMES:
@@ -395,7 +403,7 @@ def _quantity(run: Any, q: str, seat: Any) -> tuple[np.ndarray, list[str]]:
         return np.asarray(run.body_accel)[:, accel.index(q), None], [q]
     if q in _CORNER_ARRAYS:
         return np.asarray(getattr(run, q)), list(CORNERS)
-    raise _error(
+    raise param_error(
         "quantities",
         f"quantities: {q!r} is not one of seat_accel, seat_accel_wk, heave_accel, pitch_accel, "
         f"roll_accel, {', '.join(_CORNER_ARRAYS)} or a state name",
@@ -418,7 +426,7 @@ def traces(
     quantities : sequence of str
         Panels, top to bottom: a state name (``damperx.STATE_NAMES``), ``heave_accel``,
         ``pitch_accel``, ``roll_accel``, a per-corner array (``forces``, ``road``,
-        ``suspension_travel``, ``tire_force``, ``wheels``), ``seat_accel`` (vertical seat
+        ``suspension_travel``, ``tyre_load``, ``wheels``), ``seat_accel`` (vertical seat
         acceleration) or ``seat_accel_wk`` (the same, Wk-weighted from t = 0).
     t_range : (float, float), optional
         Time window, s (everything by default).
@@ -437,18 +445,18 @@ def traces(
         ``run`` not a Run; an unknown quantity; an empty time window.
     """
     if not _is_run(run):
-        raise _error("run", f"run: expected a damperx Run, got {type(run).__name__}")
+        raise param_error("run", f"run: expected a damperx Run, got {type(run).__name__}")
     if isinstance(quantities, str):
         quantities = [quantities]
     quantities = list(quantities)
     if not quantities:
-        raise _error("quantities", "quantities: nothing to plot")
+        raise param_error("quantities", "quantities: nothing to plot")
     t = np.asarray(run.t)
     sel = np.ones(t.size, dtype=bool)
     if t_range is not None:
         sel = (t >= t_range[0]) & (t <= t_range[1])
         if not sel.any():
-            raise _error("t_range", f"t_range = {t_range!r} holds no sample")
+            raise param_error("t_range", f"t_range = {t_range!r} holds no sample")
     data = [(q, *_quantity(run, q, seat)) for q in quantities]
     fig, axes = _figure(len(data), 1, height=1.7, sharex=True)
     warm = float(run.meta.get("warmup", 0.0) or 0.0)

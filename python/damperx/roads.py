@@ -11,7 +11,7 @@ import numpy as np
 from . import _native
 from .checks import NativeHandle
 from .crg import read_crg
-from .errors import ParameterError, check_real, param_error
+from .errors import check_real, param_error
 from .facts import ISO8608_DEFAULT_N_MAX, ISO8608_DEFAULT_N_MIN, ISO8608_DEFAULT_WAVINESS
 # Roughness of measured profiles (numpy/scipy statistics, in their own module), shown here.
 from .roughness import ISO8608Fit, fit_iso8608, iri
@@ -150,8 +150,11 @@ class ProfileRoad(_FixedRoad):
         self.left = np.ascontiguousarray(left, dtype=np.float64).reshape(-1)
         self.right = np.ascontiguousarray(right, dtype=np.float64).reshape(-1)
         if outside not in _OUTSIDE:
-            raise param_error("outside", f"outside = {outside!r} is invalid: expected one of "
-                                         f"{_OUTSIDE}")  # fmt: skip
+            raise param_error(
+                "outside",
+                f"outside = {outside!r} is invalid: expected one of "
+                f"{_OUTSIDE}",
+            )  # fmt: skip
         self.outside = outside
         self._to_native()
 
@@ -193,12 +196,17 @@ class ProfileRoad(_FixedRoad):
         """
         offset, track = check_real("offset", offset), check_real("track", track)
         if not (np.isfinite(offset) and np.isfinite(track) and track > 0):
-            raise param_error("track" if np.isfinite(offset) else "offset",
-                              f"offset = {offset!r}, track = {track!r}: expected finite, "
-                              "track > 0 (m)")  # fmt: skip
+            raise param_error(
+                "track" if np.isfinite(offset) else "offset",
+                f"offset = {offset!r}, track = {track!r}: expected finite, "
+                "track > 0 (m)",
+            )  # fmt: skip
         if missing not in ("error", "interpolate"):
-            raise param_error("missing", f"missing = {missing!r} is invalid: expected 'error' "
-                                         "or 'interpolate'")  # fmt: skip
+            raise param_error(
+                "missing",
+                f"missing = {missing!r} is invalid: expected 'error' "
+                "or 'interpolate'",
+            )  # fmt: skip
         surface = read_crg(path)
         left, right = surface.tracks(offset + track / 2, offset - track / 2, missing)
         return cls(surface.u - surface.u[0], left, right, outside=outside)
@@ -305,18 +313,18 @@ class ISO8608Road:
 
     def __post_init__(self) -> None:
         if not isinstance(self.road_class, str):
-            err = ParameterError(f"road_class = {self.road_class!r} is invalid: expected A-H")
-            err.parameter = "road_class"
-            raise err
+            raise param_error(
+                "road_class",
+                f"road_class = {self.road_class!r} is invalid: expected A-H",
+            )
         object.__setattr__(self, "road_class", self.road_class.upper())
         for name in ("waviness", "n_min", "n_max", "length"):
             object.__setattr__(self, name, check_real(name, getattr(self, name)))
         if self.coherence not in _COHERENCES:
-            err = ParameterError(
-                f"coherence = {self.coherence!r} is invalid: expected one of {_COHERENCES}"
+            raise param_error(
+                "coherence",
+                f"coherence = {self.coherence!r} is invalid: expected one of {_COHERENCES}",
             )
-            err.parameter = "coherence"
-            raise err
         if self.track_width is not None:
             object.__setattr__(self, "track_width", check_real("track_width", self.track_width))
         # the road's grid checks the spec and the length at once
@@ -342,4 +350,3 @@ class ISO8608Road:
             "track_width": float("nan") if width is None else float(width),
             "length": self.length,
         }
-

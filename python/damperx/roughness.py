@@ -52,14 +52,23 @@ def _profile(x: Any, z: Any) -> tuple[np.ndarray, np.ndarray, float]:
     if x.size != z.size or x.size < 3:
         raise param_error("z", f"x and z need the same length >= 3, got {x.size} and {z.size}")
     if not np.isfinite(x).all():
-        raise param_error("x", f"x has a non-finite value at index {int(np.argmin(np.isfinite(x)))}")
+        raise param_error(
+            "x",
+            f"x has a non-finite value at index {int(np.argmin(np.isfinite(x)))}",
+        )
     if not np.isfinite(z).all():
-        raise param_error("z", f"z has a non-finite value at index {int(np.argmin(np.isfinite(z)))}")
+        raise param_error(
+            "z",
+            f"z has a non-finite value at index {int(np.argmin(np.isfinite(z)))}",
+        )
     d = np.diff(x)
     dx = (x[-1] - x[0]) / (x.size - 1)
     if not dx > 0 or np.max(np.abs(d - dx)) > 1e-6 * dx + 1e-12:
-        raise param_error("x", "x must be equally spaced and increasing (resample the profile, "
-                               "e.g. with numpy.interp)")  # fmt: skip
+        raise param_error(
+            "x",
+            "x must be equally spaced and increasing (resample the profile, "
+            "e.g. with numpy.interp)",
+        )  # fmt: skip
     return x, z, float(dx)
 
 
@@ -104,8 +113,11 @@ def iri(x: Any, z: Any) -> float:
     x, z, dx = _profile(x, z)
     length = x[-1] - x[0]
     if length < IRI_INIT_LENGTH + IRI_BASE_LENGTH:
-        raise param_error("x", f"the profile is {length:g} m long; the IRI needs at least "
-                               f"{IRI_INIT_LENGTH + IRI_BASE_LENGTH:g} m")  # fmt: skip
+        raise param_error(
+            "x",
+            f"the profile is {length:g} m long; the IRI needs at least "
+            f"{IRI_INIT_LENGTH + IRI_BASE_LENGTH:g} m",
+        )  # fmt: skip
     # 250 mm moving average: its slope is the mean slope over the base (k samples)
     k = max(1, int(round(IRI_BASE_LENGTH / dx))) if dx < IRI_BASE_LENGTH else 1
     slope = (z[k:] - z[:-k]) / (k * dx)
@@ -204,8 +216,11 @@ def fit_iso8608(
     length = x[-1] - x[0]
     seg = length / 8.0 if segment_length is None else float(segment_length)
     if not (np.isfinite(seg) and 8 * dx <= seg <= length):
-        raise param_error("segment_length", f"segment_length = {seg!r} is invalid: expected "
-                                            f"{8 * dx:g} .. {length:g} m")  # fmt: skip
+        raise param_error(
+            "segment_length",
+            f"segment_length = {seg!r} is invalid: expected "
+            f"{8 * dx:g} .. {length:g} m",
+        )  # fmt: skip
     nperseg = int(seg / dx)
     n, G = signal.welch(z, fs=1.0 / dx, window="hann", nperseg=nperseg, noverlap=nperseg // 2,
                         detrend="linear", scaling="density")  # fmt: skip
@@ -213,8 +228,11 @@ def fit_iso8608(
     hi_default = min(ISO8608_DEFAULT_N_MAX, 0.25 / dx)
     lo, hi = band if band is not None else (lo_default, hi_default)
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi <= 0.5 / dx):
-        raise param_error("band", f"band = {band!r} is invalid: expected 0 < low < high <= "
-                                  f"{0.5 / dx:g} cycle/m (the Nyquist frequency)")  # fmt: skip
+        raise param_error(
+            "band",
+            f"band = {band!r} is invalid: expected 0 < low < high <= "
+            f"{0.5 / dx:g} cycle/m (the Nyquist frequency)",
+        )  # fmt: skip
     n0 = ISO8608_N0
     # third-octave bands centred on n0 * 2^(k/3)
     k = np.arange(np.ceil(3 * np.log2(lo / n0)), np.floor(3 * np.log2(hi / n0)) + 1)
@@ -228,9 +246,12 @@ def fit_iso8608(
             values.append(G[sel].mean())
             weights.append(float(sel.sum()))
     if len(keep) < 3:
-        raise param_error("band", f"the band {lo:g} .. {hi:g} cycle/m holds {len(keep)} "
-                                  "third-octave bands with PSD estimates; the fit needs 3: a "
-                                  "longer profile or a wider band")  # fmt: skip
+        raise param_error(
+            "band",
+            f"the band {lo:g} .. {hi:g} cycle/m holds {len(keep)} "
+            "third-octave bands with PSD estimates; the fit needs 3: a "
+            "longer profile or a wider band",
+        )  # fmt: skip
     nc, Gb, wts = np.array(keep), np.array(values), np.array(weights)
     X = np.log10(nc / n0)
     Y = np.log10(Gb)
@@ -240,7 +261,10 @@ def fit_iso8608(
     else:
         wv = float(waviness)
         if not (np.isfinite(wv) and 0 < wv <= 6):
-            raise param_error("waviness", f"waviness = {waviness!r} is invalid: expected 0 < w <= 6")
+            raise param_error(
+                "waviness",
+                f"waviness = {waviness!r} is invalid: expected 0 < w <= 6",
+            )
         design = np.ones((X.size, 1))
         Y = Y + wv * X
     sw = np.sqrt(W)

@@ -10,13 +10,13 @@ import numpy as np
 
 from . import _native
 from .controllers import LMFC, PD, Controller, Passive, Reference, Skyhook, StateFeedback
-from .hardware import Actuator, SensorNoise
-from .errors import DivergenceError, ModelValidityWarning, ParameterError, check_real, param_error
+from .actuator import Actuator, SensorNoise
+from .errors import DivergenceError, ModelValidityWarning, check_real, param_error
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
 from .facts import CORNERS, DEFAULT_SEAT, STATE_NAMES
 from .labelled import attrs_of, dataset, state_units
 from .seeding import SeedLike
-from .spec import _expect, _int, batch_spec, divergence_text, hardware_native
+from .spec import _expect, _int, batch_spec, divergence_text, hardware_spec
 from .vehicle import Vehicle
 
 __all__ = ["simulate", "Run", "STATE_NAMES", "CORNERS"]
@@ -45,10 +45,10 @@ class Run:
         Heave acceleration m/s^2, pitch and roll accelerations rad/s^2.
     suspension_travel : ndarray, shape (n+1, 4)
         Body-to-wheel deflection at each corner, m (positive extension).
-    tire_force : ndarray, shape (n+1, 4)
+    tyre_load : ndarray, shape (n+1, 4)
         Dynamic tyre load, N (positive compression beyond static): the force the tyre exerts,
         so on a ``tyre="unilateral"`` car never below ``-vehicle.static_wheel_load`` (the
-        wheel in the air). The total tyre force is ``static_wheel_load + tire_force``.
+        wheel in the air). The total tyre force is ``static_wheel_load + tyre_load``.
     """
 
     def __init__(self, data: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
@@ -64,7 +64,14 @@ class Run:
     road: np.ndarray
     body_accel: np.ndarray
     suspension_travel: np.ndarray
-    tire_force: np.ndarray
+    tyre_load: np.ndarray
+
+    @property
+    def tire_force(self) -> np.ndarray:
+        """Deprecated name of :attr:`tyre_load` (one spelling per concept, the engine's)."""
+        warnings.warn("Run.tire_force is deprecated: it is now Run.tyre_load", DeprecationWarning,
+                      stacklevel=2)  # fmt: skip
+        return self.tyre_load
 
     @property
     def heave(self) -> np.ndarray:
@@ -101,7 +108,7 @@ class Run:
             cols[f"force_{c}"] = self.forces[:, i]
             cols[f"road_{c}"] = self.road[:, i]
             cols[f"travel_{c}"] = self.suspension_travel[:, i]
-            cols[f"tire_force_{c}"] = self.tire_force[:, i]
+            cols[f"tyre_load_{c}"] = self.tyre_load[:, i]
         df = pd.DataFrame(cols, index=pd.Index(self.t, name="t"))
         units = dict(zip(STATE_NAMES, state_units(STATE_NAMES)))
         for j, name in enumerate(("heave", "pitch", "roll")):
@@ -109,7 +116,7 @@ class Run:
             units[f"xm_{name}"] = "m" if j == 0 else "rad"
         for c in CORNERS:
             units.update({f"force_{c}": "N", f"road_{c}": "m", f"travel_{c}": "m",
-                          f"tire_force_{c}": "N"})  # fmt: skip
+                          f"tyre_load_{c}": "N"})  # fmt: skip
         df.attrs["units"] = {k: units[k] for k in df.columns}
         return df
 
@@ -126,7 +133,7 @@ class Run:
             When xarray is not installed (``pip install 'damperx[xarray]'``).
         """
         arrays = {q: getattr(self, q) for q in ("states", "forces", "road", "body_accel",
-                                                 "suspension_travel", "tire_force",
+                                                 "suspension_travel", "tyre_load",
                                                  "reference_model") if hasattr(self, q)}  # fmt: skip
         keep = ("controller", "road", "speed", "duration", "dt", "seed", "actuator",
                 "sensor_noise", "warmup", "seat")  # fmt: skip
@@ -167,7 +174,7 @@ class Run:
             ``seat_aw``, ``seat_vdv``, ``seat_mtvv``, ``seat_crest_factor``, ``seat_peak``
             (m/s^2; VDV m/s^1.75), ``pitch_aw``, ``roll_aw`` (rad/s^2), ``vibration_total``
             (m/s^2), ``msdv`` (m/s^1.5), ``comfort_level`` (band index) and ``comfort`` (the
-            ISO 2631-1 Annex C label; see ``damperx.iso2631.comfort_reaction``).
+            ISO 2631-1 Annex C label; see ``damperx.comfort.comfort_reaction``).
 
         Raises
         ------
@@ -184,9 +191,7 @@ class Run:
         except (TypeError, IndexError, KeyError):
             ok = False
         if not ok:
-            err = ParameterError(f"seat = {seat!r} is invalid: expected (x, y), finite, in m")
-            err.parameter = "seat"
-            raise err
+            raise param_error("seat", f"seat = {seat!r} is invalid: expected (x, y), finite, in m")
         out = dict(
             _native.comfort_of_accels(
                 self.body_accel, float(self.meta["dt"]), pos, check_real("warmup", warmup)
@@ -233,7 +238,7 @@ def _warn_liftoff(fraction: Any, where: Any, stacklevel: int) -> None:
 def _run_liftoff(run: Run) -> Any:
     """Share of a run's samples in which each corner's total tyre force is <= 0."""
     load = np.asarray(run.meta["vehicle"].static_wheel_load)
-    return np.mean(load + run.tire_force <= 0.0, axis=0)
+    return np.mean(load + run.tyre_load <= 0.0, axis=0)
 
 
 def simulate(
@@ -311,7 +316,7 @@ def simulate(
     -----
     ModelValidityWarning
         On a ``tyre="linear"`` car whose total tyre force (static wheel load plus
-        ``tire_force``) is <= 0 at some sample: the linear tyre pulled, so the run is outside
+        ``tyre_load``) is <= 0 at some sample: the linear tyre pulled, so the run is outside
         the model's validity. The message names the worst corner's share of the run.
     """
     _expect("vehicle", vehicle, (Vehicle,))
@@ -330,12 +335,14 @@ def simulate(
         return run
     if start not in (None, "stationary", "rest"):
         raise param_error(
-            "start", f"start = {start!r} is invalid: expected 'stationary', 'rest' or None"
+            "start",
+            f"start = {start!r} is invalid: expected 'stationary', 'rest' or None",
         )
     for name, value in (("seed", seed), ("road_index", road_index)):
         if not (isinstance(value, (int, np.integer)) and value == 0):
             raise param_error(
-                name, f"{name} = {value!r} is invalid: only an ISO8608Road is seeded (got {road!r})"
+                name,
+                f"{name} = {value!r} is invalid: only an ISO8608Road is seeded (got {road!r})",
             )
     if reference is not None:
         _expect("reference", reference, (Reference,))
@@ -356,7 +363,7 @@ def simulate(
         dt,
         None if reference is None else reference._to_native(),
         init,
-        hardware_native(actuator, sensor_noise, noise_seed),
+        hardware_spec(actuator, sensor_noise, noise_seed),
         "rest" if start is None else start,
     )
     meta = {

@@ -14,15 +14,15 @@ import numpy as np
 
 from . import _native
 from .controllers import LMFC, PD, Passive, Skyhook, StateFeedback
-from .errors import NonStationaryWarning, ParameterError, check_real
-from .errors import param_error as _param_error
+from .errors import NonStationaryWarning, check_real, param_error
 from .facts import DEFAULT_SEAT, RECORDABLE
-from .hardware import Actuator, SensorNoise
+from .actuator import Actuator, SensorNoise
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, RoadExtentWarning, SineRoad
 from .seeding import master_seed
+from .units import current_name
 from .vehicle import Vehicle
 
-__all__ = ["DEFAULT_SEAT", "RECORDABLE", "hardware_native", "batch_spec", "divergence_text"]
+__all__ = ["DEFAULT_SEAT", "RECORDABLE", "hardware_spec", "batch_spec", "divergence_text"]
 
 
 _CONTROLLERS = (Passive, PD, LMFC, Skyhook, StateFeedback)
@@ -33,15 +33,13 @@ _ROADS = (ISO8608Road, FlatRoad, SineRoad, BumpRoad, ProfileRoad)
 def _expect(name: str, value: object, kinds: tuple[type, ...]) -> None:
     if not isinstance(value, kinds):
         allowed = ", ".join(k.__name__ for k in kinds)
-        err = ParameterError(f"{name} must be one of {allowed}, got {type(value).__name__}")
-        err.parameter = name
-        raise err
+        raise param_error(name, f"{name} must be one of {allowed}, got {type(value).__name__}")
 
 
 def _per_road(name: str, value: Any, kinds: tuple[type, ...], n_roads: int) -> list[Any]:
     items = list(value) if isinstance(value, Sequence) and not isinstance(value, str) else [value]
     if len(items) not in (1, n_roads):
-        raise _param_error(name, f"{name}: needs one entry or n_roads = {n_roads}, got {len(items)}")
+        raise param_error(name, f"{name}: needs one entry or n_roads = {n_roads}, got {len(items)}")
     for it in items:
         _expect(name, it, kinds)
     return items
@@ -49,11 +47,11 @@ def _per_road(name: str, value: Any, kinds: tuple[type, ...], n_roads: int) -> l
 
 def _int(name: str, value: Any, lo: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
-        raise _param_error(name, f"{name} = {value!r} is invalid: expected an integer >= {lo}")
+        raise param_error(name, f"{name} = {value!r} is invalid: expected an integer >= {lo}")
     return int(value)
 
 
-def hardware_native(
+def hardware_spec(
     actuator: Actuator | None, noise: SensorNoise | None, noise_seed: int = 0
 ) -> dict[str, Any] | None:
     """The binding's hardware spec, or None for the ideal case."""
@@ -110,11 +108,11 @@ def batch_spec(
     speeds = speed if isinstance(speed, Sequence) else [speed]
     speeds = [check_real("speed", s) for s in speeds]
     if len(speeds) not in (1, n_roads):
-        raise _param_error("speed", f"speed: needs one value or n_roads = {n_roads}")
-    rec = list(record or [])
+        raise param_error("speed", f"speed: needs one value or n_roads = {n_roads}")
+    rec = [current_name(q, stacklevel) for q in record or []]
     for q in rec:
         if q not in RECORDABLE:
-            raise _param_error("record", f"record: {q!r} is not one of {sorted(RECORDABLE)}")
+            raise param_error("record", f"record: {q!r} is not one of {sorted(RECORDABLE)}")
     duration = check_real("duration", duration)
     dt = check_real("dt", dt)
     if warmup is None:
@@ -126,7 +124,7 @@ def batch_spec(
         if road.coherence == "isotropic" and road.track_width is None:
             tracks = {c.track for c in cars}
             if len(tracks) > 1:
-                raise _param_error(
+                raise param_error(
                     "track_width",
                     "cars with different track widths share one random road: give "
                     "ISO8608Road(track_width=...)",
@@ -139,12 +137,15 @@ def batch_spec(
     if sensor_noise is not None:
         _expect("sensor_noise", sensor_noise, (SensorNoise,))
     if start is not None and start not in ("stationary", "rest"):
-        raise _param_error(
-            "start", f"start = {start!r} is invalid: expected 'stationary', 'rest' or None"
+        raise param_error(
+            "start",
+            f"start = {start!r} is invalid: expected 'stationary', 'rest' or None",
         )
     spec = {
-        "hardware": hardware_native(
-            actuator, sensor_noise, seed if noise_seed is None else master_seed(noise_seed, "noise_seed")
+        "hardware": hardware_spec(
+            actuator,
+            sensor_noise,
+            seed if noise_seed is None else master_seed(noise_seed, "noise_seed"),
         ),
         "vehicles": [c._to_native() for c in cars],
         "controllers": [c._to_native() for c in ctrls],

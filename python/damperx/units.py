@@ -12,12 +12,13 @@ Every metrics frame damperx returns also carries its units in ``frame.attrs["uni
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterable
 from typing import Any
 
 from . import _native
 
-__all__ = ["metric_unit", "METRIC_UNITS", "SUMMARY_STATISTICS"]
+__all__ = ["metric_unit", "METRIC_UNITS", "SUMMARY_STATISTICS", "RENAMED", "current_name"]
 
 
 def _engine_units() -> dict[str, str]:
@@ -72,6 +73,32 @@ METRIC_UNITS: dict[str, str] = {
 SUMMARY_STATISTICS = ("mean", "std", "p95", "max")
 
 
+#: Names renamed to one spelling per concept ("tyre", the engine's), old -> new: the metrics
+#: ``tire_load_rms_fl`` ... (now ``tyre_load_*``), the trace and recordable quantity
+#: ``tire_force`` (now ``tyre_load``) and the linear outputs ``tire_load_fl`` .... Every place
+#: that takes such a name as a string (``metric_unit``, ``record=``, ``Batch.traces[...]``,
+#: ``Comparison`` metrics, ``optimize(objective=...)``, ``linear.outputs(...).select``) still
+#: accepts the old one for this release, with a ``DeprecationWarning``; a frame's columns are
+#: the new names (``frame.rename(columns={v: k for k, v in RENAMED.items()})`` gives the old).
+RENAMED: dict[str, str] = {
+    **{n.replace("tyre_load", "tire_load"): n for n, _ in _native.metric_units()
+       if "tyre_load" in n},
+    **{f"tire_load_{c}": f"tyre_load_{c}" for c in _native.CORNERS},
+    "tire_force": "tyre_load",
+}  # fmt: skip
+
+
+def current_name(name: Any, stacklevel: int = 3) -> Any:
+    """``name``, or its new spelling (with a ``DeprecationWarning``) if it is one of
+    :data:`RENAMED`'s old names; anything else is returned unchanged."""
+    if isinstance(name, str) and name in RENAMED:
+        new = RENAMED[name]
+        warnings.warn(f"{name!r} is deprecated: it is now {new!r}", DeprecationWarning,
+                      stacklevel=stacklevel)  # fmt: skip
+        return new
+    return name
+
+
 def metric_unit(column: str) -> str:
     """Unit of a column of any damperx metrics table (``"heave_rms"`` -> ``"m"``).
 
@@ -86,6 +113,7 @@ def metric_unit(column: str) -> str:
     """
     if not isinstance(column, str):
         raise KeyError(column)
+    column = current_name(column)
     unit = METRIC_UNITS.get(column)
     if unit is not None:
         return unit

@@ -110,7 +110,7 @@ class Vehicle(NativeHandle):
     def static_wheel_load(self) -> tuple[float, float, float, float]:
         """Load each tyre carries at rest (fl, fr, rl, rr), N: the body's share from the moment
         balance about the CG plus the wheel's own weight, at the engine's g = 9.80665 m/s^2.
-        The total tyre force is this plus the dynamic ``tire_force``."""
+        The total tyre force is this plus the dynamic ``tyre_load``."""
         return tuple(self._to_native().static_wheel_load())  # type: ignore[return-value]
 
     def _build_native(self) -> Any:

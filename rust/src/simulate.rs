@@ -83,6 +83,6 @@ pub fn traces_dict(py: Python<'_>, tr: damperx::Traces) -> PyResult<Bound<'_, Py
     put("road", tr.road, 4)?;
     put("body_accel", tr.body_accel, 3)?;
     put("suspension_travel", tr.suspension_travel, 4)?;
-    put("tire_force", tr.tyre_load, 4)?;
+    put("tyre_load", tr.tyre_load, 4)?;
     Ok(out)
 }

@@ -35,8 +35,8 @@ from scipy.linalg import expm
 
 import damperx
 from damperx import _native
-from damperx.hardware import Actuator
-from damperx.spec import hardware_native
+from damperx.actuator import Actuator
+from damperx.spec import hardware_spec
 
 SPEED = 20.0
 BUMP = damperx.BumpRoad(height=0.05, ramp=0.5, top=1.0, start=2.0)
@@ -88,7 +88,7 @@ def test_lag_state_space_matches_model(damped_car, kind):
         ctrl = damperx.StateFeedback(law)
     A_ref, B_ref = lagged_loop(damped_car, law, 4.0)
     ss = _native.state_space(damped_car._to_native(), ctrl._to_native(),
-                            hardware_native(Actuator(bandwidth=4.0), None))
+                            hardware_spec(Actuator(bandwidth=4.0), None))
     assert ss["A"].shape == (18, 18)
     np.testing.assert_allclose(ss["A"], A_ref, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(ss["B"], B_ref, rtol=1e-12, atol=1e-9)

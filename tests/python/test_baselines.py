@@ -147,7 +147,7 @@ def test_state_feedback_reproduces_pd(paper_car):
 
     sf = damperx.simulate(paper_car, damperx.StateFeedback(K), BUMP, SPEED, 2.0)
     pd = damperx.simulate(paper_car, damperx.PD(kp=kp, kd=kd), BUMP, SPEED, 2.0)
-    for name in ("states", "forces", "body_accel", "tire_force"):
+    for name in ("states", "forces", "body_accel", "tyre_load"):
         got, want = getattr(sf, name), getattr(pd, name)
         scale = np.max(np.abs(want))
         assert scale > 0

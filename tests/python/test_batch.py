@@ -114,7 +114,7 @@ def test_other_seed_other_metrics(base):
     b = run_batch(seed=4)
     x, y = numeric(b.metrics), numeric(base.metrics)
     # every road differs (its random profile does) in every RMS column
-    for col in ("heave_rms", "roll_rms", "seat_aw", "tire_load_rms_rr"):
+    for col in ("heave_rms", "roll_rms", "seat_aw", "tyre_load_rms_rr"):
         j = list(b.metrics.columns).index(col)
         assert (x[:, j] != y[:, j]).all(), col
     # and road i of seed 3 is not road i+1 of seed 3 either (roads are not shifted copies)
@@ -143,7 +143,7 @@ def test_replay_rejects_bad_road(base):
         assert e.value.parameter == "road"
 
 
-RECORD = ["states", "forces", "road", "body_accel", "suspension_travel", "tire_force",
+RECORD = ["states", "forces", "road", "body_accel", "suspension_travel", "tyre_load",
           "seat_accel"]  # fmt: skip
 
 
@@ -286,11 +286,11 @@ def offline_metrics(run, car, warmup_steps):
     for c, corner in enumerate(damperx.CORNERS):
         out[f"travel_rms_{corner}"] = rms(travel[:, c])
         out[f"travel_peak_{corner}"] = peak(travel[:, c])
-        out[f"tire_load_rms_{corner}"] = rms(tyre[:, c])
-        out[f"tire_load_peak_{corner}"] = peak(tyre[:, c])
+        out[f"tyre_load_rms_{corner}"] = rms(tyre[:, c])
+        out[f"tyre_load_peak_{corner}"] = peak(tyre[:, c])
         out[f"force_rms_{corner}"] = rms(f[:, c])
         out[f"force_peak_{corner}"] = peak(f[:, c])
-        out[f"tire_load_ratio_{corner}"] = rms(tyre[:, c]) / static[c]
+        out[f"tyre_load_ratio_{corner}"] = rms(tyre[:, c]) / static[c]
         out[f"power_mean_{corner}"] = np.mean(power[:, c])
         out[f"power_peak_{corner}"] = peak(power[:, c])
     out["force_peak"] = peak(f).max()

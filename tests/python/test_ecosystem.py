@@ -178,7 +178,7 @@ def test_batch_traces_dataset_matches_the_arrays():
     # compares with: the bare arrays of the same batch (the mapping form, unchanged), the
     # recorded times, MODEL.md's state order and the SI units of each quantity
     xr = pytest.importorskip("xarray")
-    rec = ["states", "forces", "road", "body_accel", "suspension_travel", "tire_force",
+    rec = ["states", "forces", "road", "body_accel", "suspension_travel", "tyre_load",
            "seat_accel"]  # fmt: skip
     b = _batch(n_roads=3, first_road=4, record=rec, decimate=5)
     ds = b.traces()

@@ -1,4 +1,4 @@
-"""ISO 2631-1 weightings, metrics and comfort labels (damperx.iso2631, Run.comfort, batch columns).
+"""ISO 2631-1 weightings, metrics and comfort labels (damperx.comfort, Run.comfort, batch columns).
 
 Independent references, named at each test:
 * the analog weighting H(s) = Hh Hl Ht Hs written out below with numpy from MODEL.md's formula
@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import damperx
-from damperx import iso2631
+from damperx import comfort as iso2631  # the module is damperx.comfort (formerly iso2631)
 
 FS = 1000.0
 

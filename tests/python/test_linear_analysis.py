@@ -35,7 +35,7 @@ def kind(name: str) -> str:
         return "position"
     if name.endswith("_accel"):
         return "accel"
-    return name.rsplit("_", 1)[0]  # travel, tire_load, force
+    return name.rsplit("_", 1)[0]  # travel, tyre_load, force
 
 
 def settle_time(car, ctrl) -> float:
@@ -83,7 +83,7 @@ def test_frequency_response_matches_simulated_steady_state(damped_car, ctrl, wav
     }
     for i, c in enumerate(CORNERS):
         sim[f"travel_{c}"] = run.suspension_travel[:, i]
-        sim[f"tire_load_{c}"] = run.tire_force[:, i]
+        sim[f"tyre_load_{c}"] = run.tyre_load[:, i]
         sim[f"force_{c}"] = run.forces[:, i]
     assert set(sim) == set(linear.OUTPUT_NAMES)
     for name, series in sim.items():
@@ -118,7 +118,7 @@ def test_outputs_rows_are_the_engine_quantities(damped_car):
         tyre = v.kt * (w[i] - x[6 + 2 * i]) + v.ct * (w[4 + i] - x[7 + 2 * i])
         force = ref["C_force"][i] @ x + ref["D_force"][i] @ w
         assert y[f"travel_{c}"] == pytest.approx(travel, rel=1e-12)
-        assert y[f"tire_load_{c}"] == pytest.approx(tyre, rel=1e-12)
+        assert y[f"tyre_load_{c}"] == pytest.approx(tyre, rel=1e-12)
         assert y[f"force_{c}"] == pytest.approx(force, rel=1e-9)
 
 
@@ -262,7 +262,7 @@ def test_random_response_matches_adaptive_quadrature(car, ctrl, waviness):
     pts = sorted({float(x.imag / (2 * np.pi)) for x in lam if lo < x.imag / (2 * np.pi) < hi})
     want, _ = quad_vec(integrand, lo, hi, points=pts, epsrel=1e-10, epsabs=0, limit=4000)
     got = linear.random_response(car, ctrl, road, SPEED, seat=seat, interpolated=False)
-    have = np.array([got.rms["heave"], got.rms["seat_accel"], got.rms["tire_load_rl"],
+    have = np.array([got.rms["heave"], got.rms["seat_accel"], got.rms["tyre_load_rl"],
                      got.weighted["seat_aw"]]) ** 2
     np.testing.assert_allclose(have, want, rtol=1e-6)
     assert got.rel_error.max() < 1e-5
@@ -309,7 +309,7 @@ def test_batch_grid_dx_is_the_roads_grid_and_deprecated():
 # ------------------------------------------------------------------------------------------
 
 MC_COLUMNS = ["heave_rms", "pitch_rms", "roll_rms", "heave_accel_rms", "seat_aw", "pitch_aw",
-              "roll_aw", "travel_rms_fl", "tire_load_rms_rl", "force_rms_fl", "vibration_total"]
+              "roll_aw", "travel_rms_fl", "tyre_load_rms_rl", "force_rms_fl", "vibration_total"]
 
 
 @tyre_pulls

@@ -179,7 +179,7 @@ def test_run_shapes(sample_run):
     np.testing.assert_allclose(r.t, np.arange(n1) * 1e-3, rtol=0, atol=1e-12)
     assert r.states.shape == (n1, 14)
     assert r.reference_model.shape == (n1, 3)
-    for name in ("forces", "road", "suspension_travel", "tire_force"):
+    for name in ("forces", "road", "suspension_travel", "tyre_load"):
         assert getattr(r, name).shape == (n1, 4), name
     assert r.body_accel.shape == (n1, 3)
 
@@ -209,7 +209,7 @@ def test_body_accel_is_derivative_of_rates(sample_run):
 
 @tyre_pulls
 def test_derived_traces_follow_model(sample_run):
-    """suspension_travel = zb - zu, tire_force = kt (zr - zu) + ct (dzr - dzu), body_accel and
+    """suspension_travel = zb - zu, tyre_load = kt (zr - zu) + ct (dzr - dzu), body_accel and
     forces consistent with the plant equations (MODEL.md), all from the recorded states."""
     r = sample_run
     v = r.meta["vehicle"]
@@ -226,9 +226,9 @@ def test_derived_traces_follow_model(sample_run):
     np.testing.assert_allclose(r.body_accel / np.max(np.abs(accel), axis=0),
                                accel / np.max(np.abs(accel), axis=0), rtol=0, atol=1e-9)
     dzr = np.gradient(r.road, r.t, axis=0)
-    tire = v.kt * (r.road - zu) + v.ct * (dzr - dzu)
-    scale = np.max(np.abs(tire))
-    assert np.max(np.abs(r.tire_force - tire)[1:-1]) < 1e-4 * scale
+    tyre = v.kt * (r.road - zu) + v.ct * (dzr - dzu)
+    scale = np.max(np.abs(tyre))
+    assert np.max(np.abs(r.tyre_load - tyre)[1:-1]) < 1e-4 * scale
 
 
 def test_state_names_follow_model_md():

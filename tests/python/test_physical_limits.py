@@ -158,7 +158,7 @@ def crossing(t: np.ndarray, g: np.ndarray, k: int) -> float:
 def test_liftoff_and_landing_match_the_exact_solution(exact: ExactRamp, dt: float) -> None:
     run = damperx.simulate(UNILATERAL, damperx.Passive(), RAMP, V, 0.2, dt=dt)
     W = exact.W
-    total = W + run.tire_force
+    total = W + run.tyre_load
     # the unilateral tyre never pulls; in the air its force is exactly zero
     assert total.min() == 0.0
     airborne = total <= 0.0
@@ -289,7 +289,7 @@ def test_no_stop_force_within_the_limit() -> None:
     peak = np.abs(free.suspension_travel).max()
     assert peak > 0.01
     within = damperx.simulate(car.replace(travel_limit=1.001 * peak), damperx.PD(), road, V, 1.0)
-    for q in ("states", "forces", "body_accel", "suspension_travel", "tire_force"):
+    for q in ("states", "forces", "body_accel", "suspension_travel", "tyre_load"):
         assert (bits(getattr(within, q)) == bits(getattr(free, q))).all(), q
     hit = damperx.simulate(car.replace(travel_limit=0.9 * peak), damperx.PD(), road, V, 1.0)
     assert np.abs(hit.suspension_travel).max() < peak  # past the limit the stop pushes back
@@ -341,7 +341,7 @@ def test_run_on_the_stops_matches_an_independent_integration() -> None:
         run = damperx.simulate(car, ctrl, road, V, T, dt=dt)
         ref = sol.sol(run.t).T
         assert (np.abs(run.suspension_travel) > car.travel_limit).mean() > 0.02  # on the stops
-        assert (np.array(car.static_wheel_load) + run.tire_force).min() > 0  # tyres loaded
+        assert (np.array(car.static_wheel_load) + run.tyre_load).min() > 0  # tyres loaded
         errs.append((np.abs(run.states - ref).max(axis=0) / np.abs(ref).max(axis=0)).max())
     # The stops put kinks in the force, so RK4 is second order at each engagement
     # (kink_velocity_error): a quarter of the step must cut the error by well over 4 (~16 for
@@ -378,18 +378,18 @@ DROPS = damperx.ProfileRoad(x=_X, left=_Z, right=[0.0] * len(_X))
 DAMPED = damperx.Vehicle(tyre="unilateral", csf=1500.0, csr=1500.0)
 
 
-def airborne_of(car: damperx.Vehicle, tire_force: np.ndarray) -> np.ndarray:
-    return np.array(car.static_wheel_load) + tire_force <= 0.0
+def airborne_of(car: damperx.Vehicle, tyre_load: np.ndarray) -> np.ndarray:
+    return np.array(car.static_wheel_load) + tyre_load <= 0.0
 
 
 def test_liftoff_events_count_the_flights_of_a_known_road() -> None:
     # compares with: the road's design (one flight per drop, on the left wheels only) and
     # numpy's counts over the recorded tyre force
     b = damperx.batch(DAMPED, damperx.Passive(), DROPS, n_roads=1, duration=2.0,
-                      record=["tire_force"], progress=False)  # fmt: skip
+                      record=["tyre_load"], progress=False)  # fmt: skip
     m = b.metrics.loc[0]
     assert [m[f"liftoff_events_{c}"] for c in damperx.CORNERS] == [3.0, 0.0, 3.0, 0.0]
-    air = airborne_of(DAMPED, b.traces["tire_force"][0])
+    air = airborne_of(DAMPED, b.traces["tyre_load"][0])
     for i, c in enumerate(damperx.CORNERS):
         assert m[f"liftoff_fraction_{c}"] == air[:, i].mean(), c
         starts = np.flatnonzero(air[1:, i] & ~air[:-1, i])
@@ -403,8 +403,8 @@ def test_liftoff_events_count_the_flights_of_a_known_road() -> None:
 def test_a_flight_begun_in_the_warmup_is_not_an_event() -> None:
     # compares with: the first flight's samples in the recorded trace, split by the warm-up
     full = damperx.batch(DAMPED, damperx.Passive(), DROPS, n_roads=1, duration=2.0,
-                         record=["tire_force"], progress=False)  # fmt: skip
-    air = airborne_of(DAMPED, full.traces["tire_force"][0])[:, 0]
+                         record=["tyre_load"], progress=False)  # fmt: skip
+    air = airborne_of(DAMPED, full.traces["tyre_load"][0])[:, 0]
     first = int(np.argmax(air))
     last = first + int(np.argmax(~air[first:]))  # first sample back on the road
     mid = (first + last) // 2
@@ -416,7 +416,7 @@ def test_a_flight_begun_in_the_warmup_is_not_an_event() -> None:
 
 
 def test_linear_tyre_liftoff_is_the_time_it_pulls_and_warns() -> None:
-    # compares with: numpy's share of replayed samples where W + tire_force <= 0
+    # compares with: numpy's share of replayed samples where W + tyre_load <= 0
     car = damperx.Vehicle(csf=1500.0, csr=1500.0)  # linear tyre
     with pytest.warns(damperx.ModelValidityWarning) as rec:
         b = damperx.batch([car, DAMPED, car], damperx.Passive(), DROPS, n_roads=3, duration=2.0,
@@ -430,9 +430,9 @@ def test_linear_tyre_liftoff_is_the_time_it_pulls_and_warns() -> None:
     assert f"liftoff_fraction_{damperx.CORNERS[corner]} = {worst:.3g} on road {road}" in msg, msg
     assert 'tyre="unilateral"' in msg and "csf" in msg and "ct" in msg
     run = b.replay(0)
-    pulls = airborne_of(car, run.tire_force)
+    pulls = airborne_of(car, run.tyre_load)
     np.testing.assert_array_equal(frac.loc[0].to_numpy(), pulls.mean(axis=0))
-    assert run.tire_force[:, 0].min() < -car.static_wheel_load[0] - 100.0  # it really pulls
+    assert run.tyre_load[:, 0].min() < -car.static_wheel_load[0] - 100.0  # it really pulls
     assert (frac.loc[0] > 0).sum() == 2  # the left wheels
 
 
@@ -441,7 +441,7 @@ def test_simulate_warns_for_a_pulling_linear_tyre_only() -> None:
     car = damperx.Vehicle()
     with pytest.warns(damperx.ModelValidityWarning, match=r"liftoff_fraction_fl = \S+ of the run"):
         run = damperx.simulate(car, damperx.Passive(), RAMP, V, 0.2)
-    assert airborne_of(car, run.tire_force)[:, 0].any()
+    assert airborne_of(car, run.tyre_load)[:, 0].any()
     damperx.simulate(UNILATERAL, damperx.Passive(), RAMP, V, 0.2)  # flies: no warning
     damperx.simulate(car, damperx.Passive(), damperx.SineRoad(0.001, 20.0, 0.0), V, 0.2)
 
@@ -464,8 +464,8 @@ def test_unilateral_tyre_that_never_lifts_is_the_linear_run() -> None:
     road = damperx.SineRoad(0.01, 20.0, 90.0)
     lin = damperx.simulate(car, damperx.LMFC(), road, V, 2.0)
     uni = damperx.simulate(car.replace(tyre="unilateral"), damperx.LMFC(), road, V, 2.0)
-    assert (np.array(car.static_wheel_load) + lin.tire_force).min() > 1000.0
-    for q in ("states", "forces", "body_accel", "suspension_travel", "tire_force"):
+    assert (np.array(car.static_wheel_load) + lin.tyre_load).min() > 1000.0
+    for q in ("states", "forces", "body_accel", "suspension_travel", "tyre_load"):
         assert (bits(getattr(uni, q)) == bits(getattr(lin, q))).all(), q
 
 

@@ -44,7 +44,7 @@ def canonical():
     return car, ctrl, road, b10, th
 
 
-COLUMNS = ["heave_accel_rms", "seat_aw", "travel_rms_fl", "tire_load_rms_fl"]
+COLUMNS = ["heave_accel_rms", "seat_aw", "travel_rms_fl", "tyre_load_rms_fl"]
 
 
 @pytest.mark.slow

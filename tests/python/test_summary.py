@@ -61,7 +61,7 @@ def _reference_row(v: np.ndarray) -> dict[str, float]:
 def test_summary_against_numpy_scipy(pd_batch):
     s = pd_batch.summary()
     assert list(s.columns) == ["mean", "std", "p5", "p50", "p95", "ci95_low", "ci95_high", "n"]
-    for col in ["seat_aw", "vibration_total", "msdv", "tire_load_ratio_fl", "power_mean"]:
+    for col in ["seat_aw", "vibration_total", "msdv", "tyre_load_ratio_fl", "power_mean"]:
         want = _reference_row(pd_batch.metrics[col].to_numpy())
         for k, v in want.items():
             assert s.loc[col, k] == pytest.approx(v, rel=1e-12, abs=1e-300), (col, k)
@@ -100,7 +100,7 @@ def test_compare_pairs_equal_separate_batches(comparison):
     # Reference: the two batches run separately with the same seed.
     a = damperx.batch(CAR, PD, ROAD, n_roads=10, seed=9, **KW).metrics
     b = damperx.batch(CAR, LMFC, ROAD, n_roads=10, seed=9, **KW).metrics
-    for m in ["vibration_total", "seat_vdv", "tire_load_ratio_rl"]:
+    for m in ["vibration_total", "seat_vdv", "tyre_load_ratio_rl"]:
         p = comparison.paired(m, "PD", "LMFC")
         np.testing.assert_array_equal(p["base"].to_numpy(), a[m].to_numpy())
         np.testing.assert_array_equal(p["other"].to_numpy(), b[m].to_numpy())
@@ -209,7 +209,7 @@ def test_comfort_distribution_and_traces(tmp_path, pd_batch, comparison):
     lo = min(df["vibration_total"].min() for df in comparison.metrics.values())
     hi = max(df["vibration_total"].max() for df in comparison.metrics.values())
     xs = {round(float(ln.get_xdata()[0]), 6) for ln in fig.axes[0].get_lines()}
-    inside = {e for e in damperx.iso2631.BAND_EDGES if lo < e < hi}
+    inside = {e for e in damperx.comfort.BAND_EDGES if lo < e < hi}
     assert inside <= xs
     fig = plot.comfort_distribution(pd_batch, metric="seat_vdv", bins=10)
     assert fig.axes[0].get_lines() == []  # no comfort bands for a VDV

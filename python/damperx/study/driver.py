@@ -16,11 +16,12 @@ from typing import Any
 import numpy as np
 
 from ..batch import warn_if_tyre_pulls
+from ..errors import param_error
 from ..seeding import master_seed
 from . import store as _store
 from .schema import (
     _CONTROLLER_TYPES, _HARDWARE, _ROAD_TYPES, _RUN_AXES, _RUN_SCALARS, _SECTIONS,
-    _VEHICLE_KEYS, _err, _section_from_object,
+    _VEHICLE_KEYS, _section_from_object,
 )  # fmt: skip
 from .study import Study
 from .workers import run_chunk
@@ -73,7 +74,11 @@ def _resolve_key(key: str) -> tuple[str, str]:
         owners.append("run")
     owners.extend(sec for sec, keys in _HARDWARE.items() if key in keys)
     if len(owners) != 1:
-        raise _err(key, "give the axis as section.key (e.g. vehicle.ms, run.speed)")
+        raise param_error(
+            key,
+            "give the axis as section.key (e.g. vehicle.ms, run.speed)",
+            keyed=True,
+        )
     return owners[0], key
 
 
@@ -99,11 +104,15 @@ def _merge(
             cfg[k] = dict(v) if isinstance(v, Mapping) else (
                 _section_from_object(k, v) if k in _SECTIONS else v)  # fmt: skip
     else:
-        raise _err("base", f"expected a config dict, a TOML path or a Study, got {type(base)}")
+        raise param_error(
+            "base",
+            f"expected a config dict, a TOML path or a Study, got {type(base)}",
+            keyed=True,
+        )
     for key, value in (axes or {}).items():
         sec, name = _resolve_key(key)
         if sec not in _SECTIONS:
-            raise _err(key, f"unknown section {sec!r}")
+            raise param_error(key, f"unknown section {sec!r}", keyed=True)
         cfg.setdefault(sec, {})
         if not isinstance(cfg[sec], dict):
             cfg[sec] = _section_from_object(sec, cfg[sec])
@@ -189,9 +198,17 @@ def sweep(
     study = cfg if isinstance(cfg, Study) else Study(cfg, base_dir=base_dir)
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
                                 or threads < 1):  # fmt: skip
-        raise _err("threads", f"{threads!r} is invalid: expected an integer >= 1")
+        raise param_error(
+            "threads",
+            f"{threads!r} is invalid: expected an integer >= 1",
+            keyed=True,
+        )
     if executor is not None and not isinstance(executor, Executor):
-        raise _err("executor", f"expected a concurrent.futures.Executor, got {type(executor)}")
+        raise param_error(
+            "executor",
+            f"expected a concurrent.futures.Executor, got {type(executor)}",
+            keyed=True,
+        )
     task_threads = threads if threads is not None else (1 if executor is not None else None)
 
     st = _store.Store.open(store, study) if store is not None else None

@@ -24,11 +24,11 @@ import numpy as np
 
 from ..batch import batch
 from ..controllers import LMFC, PD
-from ..errors import ParameterError, check_real
+from ..errors import check_real, param_error, ParameterError
 from ..roads import ISO8608Road
 from ..run import CORNERS
 from ..seeding import master_seed
-from ..units import metric_unit
+from ..units import current_name, metric_unit
 from ..vehicle import Vehicle
 
 __all__ = ["optimize", "pareto", "evaluate", "OptimizeResult", "DEFAULT_BOUNDS", "TABLE2"]
@@ -48,10 +48,6 @@ _STATS = ("mean", "max", "p95")
 _METHODS = ("nelder-mead", "powell", "cobyla", "differential_evolution")
 
 
-def _err(key: str, msg: str) -> ParameterError:
-    err = ParameterError(f"{key}: {msg}")
-    err.parameter = key
-    return err
 
 
 def _stat(x: np.ndarray, how: str) -> float:
@@ -93,8 +89,9 @@ def evaluate(
     """
     m = batch(car, controller, road, n_roads=n_roads, seed=seed, speed=speed,
               duration=duration, dt=dt, progress=False, threads=threads).metrics  # fmt: skip
+    objective = current_name(objective)
     if objective not in m.columns:
-        raise _err("objective", f"{objective!r} is not a damperx metric")
+        raise param_error("objective", f"{objective!r} is not a damperx metric", keyed=True)
     travel = m[[f"travel_peak_{c}" for c in CORNERS]].max(axis=1).to_numpy()
     return {
         "objective": _stat(m[objective].to_numpy(), objective_stat),
@@ -224,32 +221,41 @@ def optimize(
     import pandas as pd
     import scipy.optimize as so
 
+    objective = current_name(objective)
     car = Vehicle() if car is None else car
     road = ISO8608Road("C") if road is None else road
     if controller_type not in _PARAMS:
-        raise _err("controller_type", f"{controller_type!r} is not one of {list(_PARAMS)}")
+        raise param_error(
+            "controller_type",
+            f"{controller_type!r} is not one of {list(_PARAMS)}",
+            keyed=True,
+        )
     names = tuple(params) if params is not None else _PARAMS[controller_type]
     for p in names:
         if p not in _PARAMS[controller_type]:
-            raise _err("params", f"{p!r} is not a {controller_type} gain {_PARAMS[controller_type]}")
+            raise param_error(
+                "params",
+                f"{p!r} is not a {controller_type} gain {_PARAMS[controller_type]}",
+                keyed=True,
+            )
     if not names:
-        raise _err("params", "nothing to optimise")
+        raise param_error("params", "nothing to optimise", keyed=True)
     for key, val, allowed in (("objective_stat", objective_stat, _STATS),
                               ("constraint_stat", constraint_stat, ("max", "p95")),
                               ("method", method, _METHODS)):  # fmt: skip
         if val not in allowed:
-            raise _err(key, f"{val!r} is not one of {allowed}")
+            raise param_error(key, f"{val!r} is not one of {allowed}", keyed=True)
     limits = {}
     for key, val in (("max_force", max_force), ("max_travel", max_travel)):
         if val is not None:
             v = check_real(key, val)
             if not v > 0:
-                raise _err(key, f"{v} is invalid: expected > 0")
+                raise param_error(key, f"{v} is invalid: expected > 0", keyed=True)
             limits[key] = v
     start = dict(TABLE2)
     for k, v in (x0 or {}).items():
         if k not in start:
-            raise _err(f"x0.{k}", "unknown gain")
+            raise param_error(f"x0.{k}", "unknown gain", keyed=True)
         start[k] = check_real(f"x0.{k}", v)
     box: dict[str, tuple[float, float, bool]] = {}
     for p in names:
@@ -258,11 +264,15 @@ def optimize(
             lo, hi = (check_real(f"bounds.{p}", b) for b in bounds[p])
             log = log and lo > 0
         if not lo < hi:
-            raise _err(f"bounds.{p}", f"low {lo} must be below high {hi}")
+            raise param_error(f"bounds.{p}", f"low {lo} must be below high {hi}", keyed=True)
         box[p] = (lo, hi, log)
     for k in (bounds or {}):
         if k not in names:
-            raise _err(f"bounds.{k}", f"{k!r} is not optimised (params = {list(names)})")
+            raise param_error(
+                f"bounds.{k}",
+                f"{k!r} is not optimised (params = {list(names)})",
+                keyed=True,
+            )
 
     def to_gains(u: np.ndarray) -> dict[str, float]:
         g = dict(start)
@@ -376,8 +386,12 @@ def optimize(
             worst = ok.loc[ok["penalty"].idxmin()]
             key = ("max_travel" if "max_travel" in limits
                    and worst["travel"] > limits["max_travel"] else "max_force")  # fmt: skip
-        raise _err(key, f"no feasible design found in {len(hist)} evaluations: every one broke "
-                   f"a limit ({limits}) or was refused/diverged; loosen it or change x0/bounds")
+        raise param_error(
+            key,
+            f"no feasible design found in {len(hist)} evaluations: every one broke "
+            f"a limit ({limits}) or was refused/diverged; loosen it or change x0/bounds",
+            keyed=True,
+        )
     best = feasible.loc[feasible["objective"].idxmin()]
     gains = {p: float(best[p]) for p in _PARAMS[controller_type]}
     if controller_type == "lmfc":
@@ -427,10 +441,10 @@ def pareto(
     import pandas as pd
 
     if "max_force" in kwargs:
-        raise _err("max_force", "pareto takes the limits from force_limits")
+        raise param_error("max_force", "pareto takes the limits from force_limits", keyed=True)
     limits = sorted((check_real("force_limits", f) for f in force_limits), reverse=True)
     if not limits:
-        raise _err("force_limits", "give at least one limit")
+        raise param_error("force_limits", "give at least one limit", keyed=True)
     rows = []
     x0 = kwargs.pop("x0", None)
     for lim in limits:

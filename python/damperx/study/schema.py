@@ -62,8 +62,8 @@ import numpy as np
 
 from .. import _native
 from ..controllers import LMFC, PD, Passive, Skyhook
-from ..errors import ParameterError
-from ..hardware import Actuator, SensorNoise
+from ..errors import param_error
+from ..actuator import Actuator, SensorNoise
 from ..roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
 from ..units import metric_unit
 from ..vehicle import Vehicle
@@ -206,34 +206,34 @@ def config_help() -> str:
     return "\n".join(lines)
 
 
-def _err(key: str, msg: str, cls: type[ParameterError] = ParameterError) -> ParameterError:
-    err = cls(f"{key}: {msg}")
-    err.parameter = key
-    return err
 
 
 def _typed(key: str, value: Any, kind: str) -> Any:
     """``value`` checked against ``kind`` (ints are accepted for floats)."""
     if kind in (_FLOAT, _LIMIT):
         if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise _err(key, f"{value!r} is invalid: expected a real number")
+            raise param_error(key, f"{value!r} is invalid: expected a real number", keyed=True)
         value = float(value)
         if kind == _LIMIT and value == math.inf:
             return value
         if not math.isfinite(value):
             extra = " (or inf for no limit)" if kind == _LIMIT else ""
-            raise _err(key, f"{value!r} is invalid: expected a finite number{extra}")
+            raise param_error(
+                key,
+                f"{value!r} is invalid: expected a finite number{extra}",
+                keyed=True,
+            )
         return value
     if kind == _INT:
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-            raise _err(key, f"{value!r} is invalid: expected an integer")
+            raise param_error(key, f"{value!r} is invalid: expected an integer", keyed=True)
         return int(value)
     if kind == _STR:
         if not isinstance(value, str):
-            raise _err(key, f"{value!r} is invalid: expected a string")
+            raise param_error(key, f"{value!r} is invalid: expected a string", keyed=True)
         return value
     if not isinstance(value, (bool, np.bool_)):
-        raise _err(key, f"{value!r} is invalid: expected true or false")
+        raise param_error(key, f"{value!r} is invalid: expected true or false", keyed=True)
     return bool(value)
 
 
@@ -241,30 +241,34 @@ def _spec(key: str, value: Any, kind: str, axis_ok: bool = True) -> Any:
     """Normalise a config value: a scalar, a list (axis) or a range table."""
     if isinstance(value, Mapping):
         if not axis_ok:
-            raise _err(key, "must be a single value, not a range")
+            raise param_error(key, "must be a single value, not a range", keyed=True)
         if kind not in (_FLOAT, _LIMIT):
-            raise _err(key, "only real-valued keys can be sampled from a range")
+            raise param_error(key, "only real-valued keys can be sampled from a range", keyed=True)
         unknown = set(value) - {"min", "max", "log"}
         if unknown:
-            raise _err(f"{key}.{sorted(unknown)[0]}", "unknown key in a range (min, max, log)")
+            raise param_error(
+                f"{key}.{sorted(unknown)[0]}",
+                "unknown key in a range (min, max, log)",
+                keyed=True,
+            )
         if "min" not in value or "max" not in value:
-            raise _err(key, "a range needs both min and max")
+            raise param_error(key, "a range needs both min and max", keyed=True)
         lo = _typed(f"{key}.min", value["min"], _FLOAT)
         hi = _typed(f"{key}.max", value["max"], _FLOAT)
         log = _typed(f"{key}.log", value.get("log", False), _BOOL)
         if not lo < hi:
-            raise _err(key, f"range min = {lo} must be below max = {hi}")
+            raise param_error(key, f"range min = {lo} must be below max = {hi}", keyed=True)
         if log and lo <= 0:
-            raise _err(key, "a log range needs min > 0")
+            raise param_error(key, "a log range needs min > 0", keyed=True)
         return {"min": lo, "max": hi, "log": log}
     if isinstance(value, (list, tuple, np.ndarray)):
         if not axis_ok:
-            raise _err(key, "must be a single value, not a list")
+            raise param_error(key, "must be a single value, not a list", keyed=True)
         if len(value) == 0:
-            raise _err(key, "an axis needs at least one value")
+            raise param_error(key, "an axis needs at least one value", keyed=True)
         items = [_typed(f"{key}[{i}]", v, kind) for i, v in enumerate(value)]
         if len(set(items)) != len(items):
-            raise _err(key, f"the axis {items} repeats a value")
+            raise param_error(key, f"the axis {items} repeats a value", keyed=True)
         return items
     return _typed(key, value, kind)
 
@@ -307,18 +311,26 @@ def _section_from_object(name: str, obj: Any) -> dict[str, Any]:
     if isinstance(obj, FlatRoad):
         return {"type": "flat"}
     if isinstance(obj, ProfileRoad):
-        raise _err(name, "a ProfileRoad object cannot be part of a study: save it as CSV "
-                         "(x, left, right) and give {type = 'profile', file = ...}")  # fmt: skip
-    raise _err(name, f"{type(obj).__name__} cannot be part of a study")
+        raise param_error(
+            name,
+            "a ProfileRoad object cannot be part of a study: save it as CSV "
+            "(x, left, right) and give {type = 'profile', file = ...}",
+            keyed=True,
+        )  # fmt: skip
+    raise param_error(name, f"{type(obj).__name__} cannot be part of a study", keyed=True)
 
 
 def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     """Check every key, type and shape of a study config; fill the defaults that matter."""
     if not isinstance(raw, Mapping):
-        raise _err("config", "a study is a table of sections")
+        raise param_error("config", "a study is a table of sections", keyed=True)
     unknown = set(raw) - set(_SECTIONS) - {"optimize"}
     if unknown:
-        raise _err(sorted(unknown)[0], f"unknown section (expected {', '.join(_SECTIONS)})")
+        raise param_error(
+            sorted(unknown)[0],
+            f"unknown section (expected {', '.join(_SECTIONS)})",
+            keyed=True,
+        )
     cfg: dict[str, dict[str, Any]] = {}
     for name in _SECTIONS:
         sec = raw.get(name, {})
@@ -329,7 +341,11 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {s: {} for s in _SECTIONS}
     for key, value in cfg["vehicle"].items():
         if key not in _VEHICLE_KEYS:
-            raise _err(f"vehicle.{key}", f"unknown key (expected one of {sorted(_VEHICLE_KEYS)})")
+            raise param_error(
+                f"vehicle.{key}",
+                f"unknown key (expected one of {sorted(_VEHICLE_KEYS)})",
+                keyed=True,
+            )
         out["vehicle"][key] = _spec(f"vehicle.{key}", value, _VEHICLE_KEYS[key])
 
     for sec, types, default, label in (
@@ -340,7 +356,11 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
         kinds = _spec(f"{sec}.type", cfg[sec].get("type", default), _STR)
         for k in _options(kinds):
             if k not in types:
-                raise _err(f"{sec}.type", f"{k!r} is not a {label} type ({', '.join(types)})")
+                raise param_error(
+                    f"{sec}.type",
+                    f"{k!r} is not a {label} type ({', '.join(types)})",
+                    keyed=True,
+                )
         out[sec]["type"] = kinds
         allowed: dict[str, str] = {}
         for k in _options(kinds):
@@ -349,9 +369,10 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
             if key == "type":
                 continue
             if key not in allowed:
-                raise _err(
+                raise param_error(
                     f"{sec}.{key}",
                     f"unknown key for {sec} type {kinds!r} (expected one of {sorted(allowed)})",
+                    keyed=True,
                 )
             out[sec][key] = _spec(f"{sec}.{key}", value, allowed[key])
 
@@ -363,45 +384,77 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
             out["run"][key] = _spec(f"run.{key}", value, _RUN_SCALARS[key], axis_ok=False)
         else:
             allowed_run = sorted({**_RUN_AXES, **_RUN_SCALARS})
-            raise _err(f"run.{key}", f"unknown key (expected one of {allowed_run})")
+            raise param_error(
+                f"run.{key}",
+                f"unknown key (expected one of {allowed_run})",
+                keyed=True,
+            )
     for key, value in _RUN_DEFAULTS.items():
         out["run"].setdefault(key, value)
     if "n_roads" not in out["run"]:
-        raise _err("run.n_roads", "is required (roads per point)")
+        raise param_error("run.n_roads", "is required (roads per point)", keyed=True)
     for key, lo in (("n_roads", 1), ("seed", 0), ("chunk_roads", 1)):
         if key in out["run"] and out["run"][key] < lo:
-            raise _err(f"run.{key}", f"{out['run'][key]} is invalid: expected >= {lo}")
+            raise param_error(
+                f"run.{key}",
+                f"{out['run'][key]} is invalid: expected >= {lo}",
+                keyed=True,
+            )
     for key in ("speed", "duration", "dt"):
         for v in _options(out["run"][key]):
             if isinstance(v, float) and not v > 0:
-                raise _err(f"run.{key}", f"{v} is invalid: expected > 0")
+                raise param_error(f"run.{key}", f"{v} is invalid: expected > 0", keyed=True)
     for v in _options(out["run"].get("warmup", 0.0)):
         if isinstance(v, float) and v < 0:
-            raise _err("run.warmup", f"{v} is invalid: expected >= 0")
+            raise param_error("run.warmup", f"{v} is invalid: expected >= 0", keyed=True)
 
     for sec, keys in _HARDWARE.items():
         for key, value in cfg[sec].items():
             if key not in keys:
-                raise _err(f"{sec}.{key}", f"unknown key (expected one of {sorted(keys)})")
+                raise param_error(
+                    f"{sec}.{key}",
+                    f"unknown key (expected one of {sorted(keys)})",
+                    keyed=True,
+                )
             out[sec][key] = _spec(f"{sec}.{key}", value, keys[key])
 
     for key, value in cfg["sample"].items():
         if key not in _SAMPLE_KEYS:
-            raise _err(f"sample.{key}", f"unknown key (expected one of {sorted(_SAMPLE_KEYS)})")
+            raise param_error(
+                f"sample.{key}",
+                f"unknown key (expected one of {sorted(_SAMPLE_KEYS)})",
+                keyed=True,
+            )
         out["sample"][key] = _spec(f"sample.{key}", value, _SAMPLE_KEYS[key], axis_ok=False)
     has_range = any(isinstance(v, dict) for s in _SECTIONS for v in out[s].values())
     if has_range:
         if "n" not in out["sample"]:
-            raise _err("sample.n", "ranges are given: say how many samples to draw")
+            raise param_error(
+                "sample.n",
+                "ranges are given: say how many samples to draw",
+                keyed=True,
+            )
         if out["sample"]["n"] < 1:
-            raise _err("sample.n", f"{out['sample']['n']} is invalid: expected >= 1")
+            raise param_error(
+                "sample.n",
+                f"{out['sample']['n']} is invalid: expected >= 1",
+                keyed=True,
+            )
         out["sample"].setdefault("seed", 0)
         out["sample"].setdefault("method", "random")
         if out["sample"]["method"] not in SAMPLERS:
-            raise _err("sample.method", f"{out['sample']['method']!r} is not one of "
-                                        f"{', '.join(SAMPLERS)}")  # fmt: skip
+            raise param_error(
+                "sample.method",
+                f"{out['sample']['method']!r} is not one of "
+                f"{', '.join(SAMPLERS)}",
+                keyed=True,
+            )  # fmt: skip
     elif out["sample"]:
-        raise _err("sample", "[sample] is given but no key is a range {min, max}")
+        raise param_error(
+            "sample",
+            "[sample] is given but no key is a range {min, max}",
+            keyed=True,
+        )
     for sec in _HARDWARE:  # absent or empty: left out, so older studies keep their hash
         if not out[sec]:
             del out[sec]

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from .. import _native
-from ..errors import DamperxError, ParameterError
+from ..errors import DamperxError, param_error, ParameterError
 from ..run import CORNERS
 from ..units import label
 from .study import Study
@@ -127,7 +127,7 @@ class Store:
     def open(cls, path: str | os.PathLike[str], study: Study) -> Store:
         path = os.fspath(path)
         if os.path.exists(path) and not os.path.isdir(path):
-            raise _store_err(f"store {path!r} exists and is not a folder")
+            raise param_error("store", f"store {path!r} exists and is not a folder")
         os.makedirs(os.path.join(path, "rows"), exist_ok=True)
         st = cls(path, study)
         st._acquire()
@@ -147,18 +147,27 @@ class Store:
         except OSError:
             self._lock.close()
             self._lock = None
-            raise _store_err(f"store {self.path!r} is in use by another running sweep") from None
+            raise param_error(
+                "store",
+                f"store {self.path!r} is in use by another running sweep",
+            ) from None
 
     def _check(self) -> None:
         if not os.path.exists(self.manifest_path):
             stray = [f for f in os.listdir(self.rows_dir) if _CHUNK.match(f)]
             if stray:
-                raise _store_err(f"store {self.path!r} has chunk files but no manifest.json")
+                raise param_error(
+                    "store",
+                    f"store {self.path!r} has chunk files but no manifest.json",
+                )
             return
         with open(self.manifest_path) as f:
             man = json.load(f)
         if man.get("format") != FORMAT:
-            raise _store_err(f"store {self.path!r} is not a damperx sweep store ({FORMAT})")
+            raise param_error(
+                "store",
+                f"store {self.path!r} is not a damperx sweep store ({FORMAT})",
+            )
         diffs = []
         if man.get("damperx_version") != _version():
             diffs.append(
@@ -176,11 +185,12 @@ class Store:
                     " (the contents of a road.file profile changed)" if self.study._profiles
                     else ""))  # fmt: skip
         if diffs:
-            err = StoreMismatchError(
+            err = param_error(
+                "store",
                 f"store {self.path!r} was made by a different study; refusing to mix results "
-                f"(use a new store folder). Differences: " + "; ".join(diffs)
+                "(use a new store folder). Differences: " + "; ".join(diffs),
+                StoreMismatchError,
             )
-            err.parameter = "store"
             err.differences = diffs
             raise err
         self._existing = man
@@ -193,9 +203,11 @@ class Store:
                 os.unlink(os.path.join(self.rows_dir, f))
         if self._existing is not None:
             if chunk_roads != self.chunk_roads:
-                raise _store_err(
+                raise param_error(
+                    "chunk_roads",
                     f"chunk_roads = {chunk_roads} but the store {self.path!r} was written with "
-                    f"chunk_roads = {self.chunk_roads}", "chunk_roads")  # fmt: skip
+                    f"chunk_roads = {self.chunk_roads}",
+                )  # fmt: skip
             return
         self.chunk_roads = chunk_roads
         total = self.study.n_points * self.study.n_roads
@@ -263,10 +275,6 @@ class Store:
             self._lock = None
 
 
-def _store_err(msg: str, parameter: str = "store") -> ParameterError:
-    err = ParameterError(msg)
-    err.parameter = parameter
-    return err
 
 
 def chunk_table(study: Study, task: dict[str, Any], result: dict[str, Any]) -> Any:
@@ -411,11 +419,11 @@ def load(store: str | os.PathLike[str], partial: bool = False) -> tuple[Any, Any
     path = os.fspath(store)
     man_path = os.path.join(path, "manifest.json")
     if not os.path.exists(man_path):
-        raise _store_err(f"{path!r} is not a damperx sweep store (no manifest.json)")
+        raise param_error("store", f"{path!r} is not a damperx sweep store (no manifest.json)")
     with open(man_path) as f:
         man = json.load(f)
     if man.get("format") != FORMAT:
-        raise _store_err(f"{path!r} is not a damperx sweep store ({FORMAT})")
+        raise param_error("store", f"{path!r} is not a damperx sweep store ({FORMAT})")
     rows = _read_rows(os.path.join(path, "rows"), int(man["n_chunks"]), partial, path)
     summary_path = os.path.join(path, "summary.parquet")
     if man.get("complete") and os.path.exists(summary_path):

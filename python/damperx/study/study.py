@@ -17,20 +17,20 @@ from typing import Any
 
 import numpy as np
 
+from ..actuator import Actuator, SensorNoise
 from ..batch import _run_batch
 from ..crg import read_crg
-from ..errors import ParameterError, StepSizeError, UnstableDesignError
-from ..hardware import Actuator, SensorNoise
+from ..facts import DEFAULT_SEAT
+from ..errors import param_error, ParameterError, StepSizeError, UnstableDesignError
 from ..controllers import LMFC
 from ..roads import FlatRoad, ProfileRoad
-from ..spec import DEFAULT_SEAT
 from ..vehicle import Vehicle
 from .sampling import _draw, _sampler_id
 from .schema import (
     _CONTROLLER_CLASS, _CONTROLLER_FIELDS, _CONTROLLER_TYPES, _HARDWARE, _HARDWARE_COLUMN,
     _LIMIT_DEFAULTS, _NOISE_KEYS, _ACTUATOR_KEYS, _PARAM_SECTIONS, _ROAD_CLASS, _ROAD_COLUMN,
     _ROAD_TYPES, _ROAD_TYPES_KIND, _RUN_SCALARS, _VEHICLE_KEYS, MAX_POINTS, _controller_dict,
-    _FLOAT, _err, _normalise, _options,
+    _FLOAT, _normalise, _options,
 )  # fmt: skip
 from .workers import _road_task
 
@@ -97,7 +97,11 @@ class Study:
             try:
                 raw = tomllib.load(f)
             except tomllib.TOMLDecodeError as e:
-                raise _err("config", f"{os.fspath(path)} is not valid TOML: {e}") from None
+                raise param_error(
+                    "config",
+                    f"{os.fspath(path)} is not valid TOML: {e}",
+                    keyed=True,
+                ) from None
         # a profile file named in the TOML is relative to the TOML's directory
         return cls(raw, base_dir=os.path.dirname(os.path.abspath(path)))
 
@@ -170,9 +174,13 @@ class Study:
                 sizes += f", sample.n: {n_samples}"
             biggest = max(axes, key=lambda a: len(a[2])) if axes else None
             key = f"{biggest[0]}.{biggest[1]}" if biggest else "sample.n"
-            raise _err(key, f"the study has {total:,} points, more than {MAX_POINTS:,} "
-                            f"({sizes}): sample the space (a range with [sample] n) "
-                            "or split the study")  # fmt: skip
+            raise param_error(
+                key,
+                f"the study has {total:,} points, more than {MAX_POINTS:,} "
+                f"({sizes}): sample the space (a range with [sample] n) "
+                "or split the study",
+                keyed=True,
+            )  # fmt: skip
         fixed = {
             (sec, key): spec
             for sec in self._sections()
@@ -231,7 +239,12 @@ class Study:
                 back = {v: k for k, v in alias.items()}
                 name = f"{section}.{back.get(e.parameter or '', e.parameter)}"
                 where = ", ".join(f"{s}.{k} = {v!r}" for (s, k), v in vals.items())
-                raise _err(name, f"{e} (at point {index}: {where})", type(e)) from None
+                raise param_error(
+                    name,
+                    f"{e} (at point {index}: {where})",
+                    type(e),
+                    keyed=True,
+                ) from None
 
         vfields = sec("vehicle")
         if vfields.get("travel_limit") == math.inf:
@@ -250,15 +263,23 @@ class Study:
             rfields["road_class"] = rfields.pop("class")
         if rtype == "profile":
             if "file" not in rfields:
-                raise _err("road.file", "is required for road type 'profile' (a CSV of x, "
-                                        "left, right in metres)")  # fmt: skip
+                raise param_error(
+                    "road.file",
+                    "is required for road type 'profile' (a CSV of x, "
+                    "left, right in metres)",
+                    keyed=True,
+                )  # fmt: skip
             if _is_crg(rfields["file"]):
                 rfields.setdefault("offset", 0.0)
                 x, left, right = self._crg_tracks(rfields["file"], rfields["offset"],
                                                   vehicle.track)  # fmt: skip
             elif "offset" in rfields:
-                raise _err("road.offset", "is for OpenCRG files (.crg) only: a CSV profile "
-                                          "gives its two tracks")  # fmt: skip
+                raise param_error(
+                    "road.offset",
+                    "is for OpenCRG files (.crg) only: a CSV profile "
+                    "gives its two tracks",
+                    keyed=True,
+                )  # fmt: skip
             else:
                 x, left, right, _ = self._profile(rfields["file"])
             kw = {"outside": rfields["outside"]} if "outside" in rfields else {}
@@ -346,7 +367,12 @@ class Study:
                             key = f"vehicle.{e.parameter}"
                         else:
                             key = f"run.{e.parameter}"
-                        err = _err(key, f"{e} (at point {i}: {self.points[i]})", type(e))
+                        err = param_error(
+                            key,
+                            f"{e} (at point {i}: {self.points[i]})",
+                            type(e),
+                            keyed=True,
+                        )
                         for attr in ("mode", "eigenvalue"):
                             if getattr(e, attr, None) is not None:
                                 setattr(err, attr, getattr(e, attr))
@@ -371,7 +397,11 @@ class Study:
                 with open(path, "rb") as f:
                     data = f.read()
             except OSError as e:
-                raise _err("road.file", f"{file!r} cannot be read: {e.strerror}") from None
+                raise param_error(
+                    "road.file",
+                    f"{file!r} cannot be read: {e.strerror}",
+                    keyed=True,
+                ) from None
             rows = _read_profile_csv(data, file)
             self._profiles[file] = (*rows, hashlib.sha256(data).hexdigest())
         return self._profiles[file]
@@ -385,15 +415,23 @@ class Study:
                     digest = hashlib.sha256(f.read()).hexdigest()
                 surface = read_crg(path)
             except OSError as e:
-                raise _err("road.file", f"{file!r} cannot be read: {e.strerror}") from None
+                raise param_error(
+                    "road.file",
+                    f"{file!r} cannot be read: {e.strerror}",
+                    keyed=True,
+                ) from None
             except ParameterError as e:
-                raise _err("road.file", str(e)) from None
+                raise param_error("road.file", str(e), keyed=True) from None
             self._profiles[file] = (surface, None, None, digest)
         surface = self._profiles[file][0]
         try:
             left, right = surface.tracks(offset + track / 2, offset - track / 2)
         except ParameterError as e:
-            raise _err("road.offset" if e.parameter == "offset" else "road.file", str(e)) from None
+            raise param_error(
+                "road.offset" if e.parameter == "offset" else "road.file",
+                str(e),
+                keyed=True,
+            ) from None
         return surface.u - surface.u[0], left, right
 
     # ----- planning -------------------------------------------------------------------------
@@ -504,10 +542,18 @@ def _read_profile_csv(data: bytes, file: str) -> tuple[Any, Any, Any]:
     try:
         arr = np.loadtxt(io.StringIO("\n".join(body)), delimiter=",", ndmin=2)
     except ValueError as e:
-        raise _err("road.file", f"{file!r} is not a CSV of numbers: {e}") from None
+        raise param_error(
+            "road.file",
+            f"{file!r} is not a CSV of numbers: {e}",
+            keyed=True,
+        ) from None
     if arr.shape[0] < 2 or arr.shape[1] != 3:
-        raise _err("road.file", f"{file!r} needs >= 2 rows of 3 columns (x, left, right), "
-                                f"got shape {arr.shape}")  # fmt: skip
+        raise param_error(
+            "road.file",
+            f"{file!r} needs >= 2 rows of 3 columns (x, left, right), "
+            f"got shape {arr.shape}",
+            keyed=True,
+        )  # fmt: skip
     return arr[:, 0].copy(), arr[:, 1].copy(), arr[:, 2].copy()
 
 

@@ -9,7 +9,7 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 from ..batch import _run_batch
-from ..hardware import Actuator, SensorNoise
+from ..actuator import Actuator, SensorNoise
 from ..roads import ProfileRoad
 from ..vehicle import Vehicle
 from .schema import _CONTROLLER_CLASS, _ROAD_CLASS, _section_from_object
