@@ -451,17 +451,8 @@ def batch_grid_dx(speed: float, dt: float, road: ISO8608Road) -> float:
 
 
 def _coherency(road: ISO8608Road, n: np.ndarray, width: float) -> np.ndarray:
-    if road.coherence == "independent":
-        return np.zeros_like(n)
-    if road.coherence == "identical":
-        return np.ones_like(n)
-    try:
-        from scipy.special import gamma, kv
-    except ImportError as exc:  # pragma: no cover - scipy is installed with the tests
-        raise ImportError("the isotropic coherence needs scipy (pip install scipy)") from exc
-    nu = 0.5 * road.waviness
-    z = 2 * np.pi * n * width
-    return 2.0 ** (1 - nu) / gamma(nu) * z**nu * kv(nu, z)
+    """The engine's left/right coherency of ``road`` for tracks ``width`` m apart."""
+    return np.asarray(_native.coherency(road._spec(width), np.ascontiguousarray(n, dtype=float)))
 
 
 def _weighting(name: str, f: np.ndarray) -> np.ndarray:
