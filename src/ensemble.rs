@@ -39,11 +39,35 @@ pub enum Quantity {
     Road,
     BodyAccel,
     SuspensionTravel,
-    TireForce,
+    TyreLoad,
     SeatAccel,
 }
 
 impl Quantity {
+    /// Every recordable quantity, in the order [`Quantity::name`] lists them.
+    pub const ALL: [Quantity; 7] = [
+        Quantity::States,
+        Quantity::Forces,
+        Quantity::Road,
+        Quantity::BodyAccel,
+        Quantity::SuspensionTravel,
+        Quantity::TyreLoad,
+        Quantity::SeatAccel,
+    ];
+
+    /// The name `record=` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Quantity::States => "states",
+            Quantity::Forces => "forces",
+            Quantity::Road => "road",
+            Quantity::BodyAccel => "body_accel",
+            Quantity::SuspensionTravel => "suspension_travel",
+            Quantity::TyreLoad => "tyre_load",
+            Quantity::SeatAccel => "seat_accel",
+        }
+    }
+
     pub fn from_name(name: &str) -> Result<Self> {
         Ok(match name {
             "states" => Quantity::States,
@@ -51,13 +75,13 @@ impl Quantity {
             "road" => Quantity::Road,
             "body_accel" => Quantity::BodyAccel,
             "suspension_travel" => Quantity::SuspensionTravel,
-            "tire_force" => Quantity::TireForce,
+            "tyre_load" => Quantity::TyreLoad,
             "seat_accel" => Quantity::SeatAccel,
             other => {
                 return Err(Error::invalid(
                     "record",
                     other,
-                    "states, forces, road, body_accel, suspension_travel, tire_force or \
+                    "states, forces, road, body_accel, suspension_travel, tyre_load or \
                      seat_accel",
                 ))
             }
@@ -216,7 +240,7 @@ impl<T: Real> Observer<T> for Recorder {
                     Quantity::SuspensionTravel => {
                         out.extend(p.suspension_travel(x).iter().map(|v| v.lane(l)))
                     }
-                    Quantity::TireForce => out.extend(p.tyre_load(x, w).iter().map(|v| v.lane(l))),
+                    Quantity::TyreLoad => out.extend(p.tyre_load(x, w).iter().map(|v| v.lane(l))),
                     Quantity::SeatAccel => out.push(
                         dx[1].lane(l) - self.seat.0 * dx[3].lane(l) + self.seat.1 * dx[5].lane(l),
                     ),
