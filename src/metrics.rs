@@ -24,7 +24,9 @@ use crate::lanes::Real;
 /// Gravity used for static wheel loads, m/s^2.
 pub const G: f64 = 9.80665;
 
-const CORNERS: [&str; 4] = ["fl", "fr", "rl", "rr"];
+/// Corner names in the engine's order (front left, front right, rear left, rear right): every
+/// per-corner array and column suffix follows it.
+pub const CORNERS: [&str; 4] = ["fl", "fr", "rl", "rr"];
 const BODY: [&str; 6] = [
     "heave",
     "pitch",
@@ -73,14 +75,14 @@ pub fn metric_names() -> Vec<String> {
         v.push(format!("{b}_rms"));
         v.push(format!("{b}_peak"));
     }
-    for q in ["travel", "tire_load", "force"] {
+    for q in ["travel", "tyre_load", "force"] {
         for c in CORNERS {
             v.push(format!("{q}_rms_{c}"));
             v.push(format!("{q}_peak_{c}"));
         }
     }
     for c in CORNERS {
-        v.push(format!("tire_load_ratio_{c}"));
+        v.push(format!("tyre_load_ratio_{c}"));
     }
     for c in CORNERS {
         v.push(format!("power_mean_{c}"));
@@ -132,9 +134,9 @@ const METRIC_UNITS: &[(&str, &str)] = &[
     ("roll_accel_peak", "rad/s^2"),
     ("travel_rms", "m"),
     ("travel_peak", "m"),
-    ("tire_load_rms", "N"),
-    ("tire_load_peak", "N"),
-    ("tire_load_ratio", "1"),
+    ("tyre_load_rms", "N"),
+    ("tyre_load_peak", "N"),
+    ("tyre_load_ratio", "1"),
     ("force_rms", "N"),
     ("force_peak", "N"),
     ("power_mean", "W"),

@@ -1,4 +1,5 @@
-"""Controllers: passive, PD (paper eq. 20-22) and LMFC-PD (eq. 26-27), plus the demand input."""
+"""Controllers: passive, PD (paper eq. 20-22) and LMFC-PD (eq. 26-27), plus the demand input.
+scipy is imported by :func:`lqr` when it designs."""
 
 from __future__ import annotations
 
@@ -9,10 +10,8 @@ import numpy as np
 
 from . import _native
 from .checks import NativeHandle
-from .errors import ParameterError, check_real
-
-#: The 14 plant states in MODEL.md's order, as the engine names them.
-STATE_NAMES: tuple[str, ...] = tuple(_native.STATE_NAMES)
+from .errors import check_real, param_error
+from .facts import STATE_NAMES
 
 __all__ = [
     "Passive", "PD", "LMFC", "Skyhook", "StateFeedback", "lqr", "Reference", "Controller",
@@ -116,12 +115,11 @@ class LMFC(_ControlLaw):
         for name, given, value in (("ku", self.ku, ku), ("kpm", self.kpm, kpm)):
             given = check_real(name, given)
             if not np.isnan(given) and not np.isclose(given, value, rtol=1e-9, atol=1e-12):
-                err = ParameterError(
+                raise param_error(
+                    name,
                     f"{name} = {given} is inconsistent with kp, kd, am, bm, km: "
-                    f"the design relations give {name} = {value}"
+                    f"the design relations give {name} = {value}",
                 )
-                err.parameter = name
-                raise err
             object.__setattr__(self, name, float(value))
 
     def _spec(self) -> dict[str, Any]:
@@ -168,9 +166,7 @@ class StateFeedback(_ControlLaw):
     def __init__(self, K: Any) -> None:
         k = np.ascontiguousarray(K, dtype=np.float64)
         if k.shape != (4, 14):
-            err = ParameterError(f"K must have shape (4, 14), got {k.shape}")
-            err.parameter = "K"
-            raise err
+            raise param_error("K", f"K must have shape (4, 14), got {k.shape}")
         k.flags.writeable = False
         self.K = k
         self._to_native()
@@ -226,20 +222,17 @@ def lqr(car: Any, weights: dict[str, float] | None = None, r: float = 1e-4) -> S
 
     r = check_real("r", r)
     if not (np.isfinite(r) and r > 0):
-        err = ParameterError(f"r = {r} is invalid: expected a finite number > 0")
-        err.parameter = "r"
-        raise err
+        raise param_error("r", f"r = {r} is invalid: expected a finite number > 0")
     w = dict(LQR_DEFAULT_WEIGHTS)
     for key, val in (weights or {}).items():
         if key not in w and key not in STATE_NAMES:
-            err = ParameterError(f"weights: unknown state {key!r}")
-            err.parameter = "weights"
-            raise err
+            raise param_error("weights", f"weights: unknown state {key!r}")
         w[key] = check_real(f"weights[{key}]", val)
         if not (np.isfinite(w[key]) and w[key] >= 0):
-            err = ParameterError(f"weights[{key}] = {val} is invalid: expected a finite number >= 0")
-            err.parameter = "weights"
-            raise err
+            raise param_error(
+                "weights",
+                f"weights[{key}] = {val} is invalid: expected a finite number >= 0",
+            )
     q = np.empty(14)
     for i, name in enumerate(STATE_NAMES):
         generic = "wheel_rate" if name.endswith("_rate") and name.startswith("wheel") else (
@@ -266,9 +259,7 @@ def _matrix(name: str, value: Any, rows: int | None, cols: int | None) -> np.nda
     if arr.size == 0 and rows is not None and cols is not None and 0 in (rows, cols):
         arr = np.zeros((rows, cols))
     if arr.ndim != 2:
-        err = ParameterError(f"{name} must be a 2-D array, got shape {arr.shape}")
-        err.parameter = name
-        raise err
+        raise param_error(name, f"{name} must be a 2-D array, got shape {arr.shape}")
     arr = np.ascontiguousarray(arr)
     arr.flags.writeable = False
     return arr
@@ -328,9 +319,7 @@ class LTIController(_ControlLaw):
             measurements = [measurements]
         meas = tuple(str(m) for m in measurements)
         if not isinstance(outputs, str):
-            err = ParameterError(f'outputs must be "forces" or "modes", got {outputs!r}')
-            err.parameter = "outputs"
-            raise err
+            raise param_error("outputs", f'outputs must be "forces" or "modes", got {outputs!r}')
         n_u = {"forces": 4, "modes": 3}.get(outputs)
         a = _matrix("A", A, None, None)
         n = a.shape[0]
@@ -369,11 +358,10 @@ class LTIController(_ControlLaw):
         if isinstance(controller, LTIController):
             return controller
         if not isinstance(controller, _ControlLaw):
-            err = ParameterError(
-                f"controller must be a damperx controller, got {type(controller).__name__}"
+            raise param_error(
+                "controller",
+                f"controller must be a damperx controller, got {type(controller).__name__}",
             )
-            err.parameter = "controller"
-            raise err
         d = controller._to_native().to_lti(car._to_native())
         label = name if name is not None else type(controller).__name__
         return cls(d["a"], d["b"], d["c"], d["d"], d["measurements"], d["outputs"], label)
@@ -404,23 +392,18 @@ class LTIController(_ControlLaw):
             try:
                 sys = control.ss(sys)
             except Exception as exc:  # noqa: BLE001 - any conversion failure is the user's input
-                err = ParameterError(f"sys must be a python-control system: {exc}")
-                err.parameter = "sys"
-                raise err from None
+                raise param_error("sys", f"sys must be a python-control system: {exc}") from None
         if not control.isctime(sys, strict=False) or (sys.dt not in (0, None)):
-            err = ParameterError(f"sys must be continuous-time, got dt = {sys.dt}")
-            err.parameter = "sys"
-            raise err
+            raise param_error("sys", f"sys must be continuous-time, got dt = {sys.dt}")
         if measurements is None:
             labels = list(getattr(sys, "input_labels", []))
             known = {m for m, _ in LTI_MEASUREMENTS}
             if not labels or any(lab not in known for lab in labels):
-                err = ParameterError(
+                raise param_error(
+                    "measurements",
                     "measurements: sys's input labels are not measurement names; pass "
-                    "measurements=[...] (see damperx.LTI_MEASUREMENTS)"
+                    "measurements=[...] (see damperx.LTI_MEASUREMENTS)",
                 )
-                err.parameter = "measurements"
-                raise err
             measurements = labels
         return cls(sys.A, sys.B, sys.C, sys.D, measurements, outputs, name)
 
@@ -479,11 +462,10 @@ class Reference:
         t_arr = np.ascontiguousarray(t, dtype=np.float64).reshape(-1)
         v_arr = np.ascontiguousarray(values, dtype=np.float64)
         if v_arr.ndim != 2 or v_arr.shape[1] != 3 or v_arr.shape[0] != t_arr.shape[0]:
-            err = ParameterError(
-                f"reference values must have shape ({t_arr.shape[0]}, 3), got {v_arr.shape}"
+            raise param_error(
+                "reference",
+                f"reference values must have shape ({t_arr.shape[0]}, 3), got {v_arr.shape}",
             )
-            err.parameter = "reference"
-            raise err
         _native.check_reference(t_arr, v_arr)
         self.t = t_arr
         self.values = v_arr

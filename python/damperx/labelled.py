@@ -20,21 +20,20 @@ import numpy as np
 from collections.abc import Iterator, Mapping
 
 from .errors import param_error, require
+from .facts import CORNERS, STATE_NAMES, STATE_UNITS
+from .units import current_name
 
 __all__ = ["Traces", "CORNERS", "state_units", "dataset", "batch_dataset"]
 
-CORNERS = ("fl", "fr", "rl", "rr")
 _MODES = ("heave", "pitch", "roll")
 
 
+_STATE_UNITS = dict(zip(STATE_NAMES, STATE_UNITS))
+
+
 def state_units(names: tuple[str, ...]) -> list[str]:
-    """Units of the plant states: angles (pitch, roll) in rad, displacements in m, and their
-    rates per second."""
-    out = []
-    for n in names:
-        base = "rad" if n.split("_")[0] in ("pitch", "roll") else "m"
-        out.append(base + ("/s" if n.endswith("_rate") else ""))
-    return out
+    """Units of the plant states ``names`` (the engine's: m, m/s, rad, rad/s)."""
+    return [_STATE_UNITS[n] for n in names]
 
 
 #: Recordable quantity -> (variable name(s), dims after road/time, unit(s), long name).
@@ -48,7 +47,7 @@ _LAYOUT: dict[str, tuple[Any, str | None, Any, str]] = {
     ),
     "suspension_travel": ("suspension_travel", "corner", "m",
                           "body-to-wheel deflection, positive extending"),
-    "tire_force": ("tire_force", "corner", "N", "dynamic tyre load, positive compressing"),
+    "tyre_load": ("tyre_load", "corner", "N", "dynamic tyre load, positive compressing"),
     "seat_accel": ("seat_accel", None, "m/s^2", "vertical acceleration at the seat"),
     "reference_model": (
         tuple(f"xm_{m}" for m in _MODES), None, ("m", "rad", "rad"),
@@ -116,8 +115,6 @@ def attrs_of(meta: dict[str, Any]) -> dict[str, Any]:
 def batch_dataset(b: Any, with_metrics: bool) -> Any:
     """The Dataset of a :class:`damperx.Batch`: its traces, and its metrics columns as
     variables along ``road`` when ``with_metrics``."""
-    from .run import STATE_NAMES
-
     keep = ("controller", "road", "seed", "speed", "duration", "dt", "warmup", "seat",
             "actuator", "sensor_noise")  # fmt: skip
     attrs = attrs_of({k: b.meta.get(k) for k in keep})
@@ -148,7 +145,7 @@ class Traces(Mapping[str, np.ndarray]):
         self._owner = owner
 
     def __getitem__(self, key: str) -> np.ndarray:
-        return self._arrays[key]
+        return self._arrays[current_name(key)]
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._arrays)

@@ -4,12 +4,14 @@ Everything here is small numpy algebra on the matrices the engine exports
 (:func:`state_space`): output matrices for named quantities, frequency responses to a
 two-track road with the exact wheelbase delay, closed-loop modes, and the exact stationary
 RMS of every output on an ISO 8608 road (a spectral integral, no simulation). Any controller
-the engine linearises works unchanged, since only ``state_space`` is asked.
+the engine linearises works unchanged, since only ``state_space`` is asked. pandas and
+matplotlib are imported when a table or a figure is made (``import damperx`` stays light).
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -19,9 +21,19 @@ import numpy as np
 from . import _native
 from .controllers import LMFC, LTI_MEASUREMENTS, PD, Controller, LTIController, Passive
 from .controllers import _require_control
-from .errors import check_real
-from .errors import param_error as _param_error
+from .errors import check_real, param_error
 from .roads import ISO8608Road
+from .facts import (
+    CORNERS,
+    DEFAULT_SEAT,
+    INPUT_NAMES,
+    ISO8608_CLASSES,
+    ISO8608_N0,
+    K_PITCH,
+    K_ROLL,
+    STATE_NAMES,
+)
+from .units import current_name
 from .vehicle import Vehicle
 
 __all__ = [
@@ -44,57 +56,36 @@ __all__ = [
     "wheelbase_delay",
 ]
 
-INPUT_NAMES = (
-    "zr_fl",
-    "zr_fr",
-    "zr_rl",
-    "zr_rr",
-    "dzr_fl",
-    "dzr_fr",
-    "dzr_rl",
-    "dzr_rr",
-    "r_heave",
-    "r_pitch",
-    "r_roll",
-    "dr_heave",
-    "dr_pitch",
-    "dr_roll",
-)
-
-_CORNERS = ("fl", "fr", "rl", "rr")
-_N_PLANT = 14
+_N_PLANT = len(STATE_NAMES)
 _N_INPUT = len(INPUT_NAMES)
 
 #: Every output :func:`outputs` builds, in order, with its unit (per unit of the input).
 OUTPUT_NAMES = (
     ("heave", "pitch", "roll", "heave_accel", "pitch_accel", "roll_accel", "seat_accel")
-    + tuple(f"travel_{c}" for c in _CORNERS)
-    + tuple(f"tire_load_{c}" for c in _CORNERS)
-    + tuple(f"force_{c}" for c in _CORNERS)
+    + tuple(f"travel_{c}" for c in CORNERS)
+    + tuple(f"tyre_load_{c}" for c in CORNERS)
+    + tuple(f"force_{c}" for c in CORNERS)
 )
 _UNITS = ("m", "rad", "rad", "m/s^2", "rad/s^2", "rad/s^2", "m/s^2") + ("m",) * 4 + ("N",) * 8
 
-try:  # ISO 2631-1 multiplying factors for rotational seat vibration, m/rad
-    from .iso2631 import K_PITCH as _K_PITCH, K_ROLL as _K_ROLL
-except ImportError:  # pragma: no cover - older tree without the module (src/comfort.rs values)
-    _K_PITCH, _K_ROLL = 0.4, 0.63
 #: Damping ratio below which a mode is flagged weakly damped.
 WEAK_DAMPING = 0.05
 
 
 def _check_pair(vehicle: Any, controller: Any) -> None:
     if not isinstance(vehicle, Vehicle):
-        raise _param_error("car", f"car must be a Vehicle, got {type(vehicle).__name__}")
+        raise param_error("car", f"car must be a Vehicle, got {type(vehicle).__name__}")
     if not hasattr(controller, "_to_native"):
-        raise _param_error(
-            "controller", f"controller must be a damperx controller, got {type(controller).__name__}"
+        raise param_error(
+            "controller",
+            f"controller must be a damperx controller, got {type(controller).__name__}",
         )
 
 
 def _positive(name: str, value: Any) -> float:
     v = check_real(name, value)
     if not (math.isfinite(v) and v > 0):
-        raise _param_error(name, f"{name} = {v!r} is invalid: expected a finite number > 0")
+        raise param_error(name, f"{name} = {v!r} is invalid: expected a finite number > 0")
     return v
 
 
@@ -150,11 +141,13 @@ class Outputs:
 
     def index(self, name: str) -> int:
         """Row of output ``name``."""
+        name = current_name(name, stacklevel=4)
         try:
             return self.names.index(name)
         except ValueError:
-            raise _param_error(
-                "outputs", f"outputs: {name!r} is not one of {list(self.names)}"
+            raise param_error(
+                "outputs",
+                f"outputs: {name!r} is not one of {list(self.names)}",
             ) from None
 
     def select(self, names: Sequence[str] | None) -> Outputs:
@@ -165,7 +158,7 @@ class Outputs:
             names = [names]
         rows = [self.index(n) for n in names]
         if not rows:
-            raise _param_error("outputs", "outputs: needs at least one name")
+            raise param_error("outputs", "outputs: needs at least one name")
         return Outputs(
             tuple(self.names[r] for r in rows),
             tuple(self.units[r] for r in rows),
@@ -177,7 +170,7 @@ class Outputs:
 
 
 def outputs(
-    car: Vehicle, controller: Controller, seat: tuple[float, float] = (0.2, 0.37)
+    car: Vehicle, controller: Controller, seat: tuple[float, float] = DEFAULT_SEAT
 ) -> Outputs:
     """Output matrices for the named quantities of the closed loop.
 
@@ -235,7 +228,7 @@ _outputs = outputs  # for functions whose ``outputs`` parameter shadows the name
 def _frequencies(f: Any) -> np.ndarray:
     arr = np.asarray(f, dtype=float).reshape(-1)
     if arr.size == 0 or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise _param_error("f", "f must be a non-empty array of finite frequencies > 0 Hz")
+        raise param_error("f", "f must be a non-empty array of finite frequencies > 0 Hz")
     return arr
 
 
@@ -280,7 +273,7 @@ _EXCITATIONS = {
 def _excitation(excitation: Any) -> np.ndarray:
     if isinstance(excitation, str):
         if excitation not in _EXCITATIONS:
-            raise _param_error(
+            raise param_error(
                 "excitation",
                 f"excitation = {excitation!r} is invalid: expected one of "
                 f"{sorted(_EXCITATIONS)} or a (left, right) pair of complex amplitudes",
@@ -291,7 +284,7 @@ def _excitation(excitation: Any) -> np.ndarray:
     except (TypeError, ValueError):
         pair = np.zeros(0)
     if pair.size != 2 or not np.all(np.isfinite(pair)):
-        raise _param_error(
+        raise param_error(
             "excitation",
             f"excitation = {excitation!r} is invalid: expected a name or a (left, right) pair "
             "of finite complex amplitudes",
@@ -306,7 +299,7 @@ def frequency_response(
     speed: float,
     excitation: Any = "symmetric",
     outputs: Sequence[str] | None = None,
-    seat: tuple[float, float] = (0.2, 0.37),
+    seat: tuple[float, float] = DEFAULT_SEAT,
 ) -> Any:
     """Transmissibility from a two-track road height to each output.
 
@@ -452,39 +445,24 @@ def interpolation_gain(n: Any, dx: float) -> np.ndarray:
 def batch_grid_dx(speed: float, dt: float, road: ISO8608Road) -> float:
     """Deprecated: the road grid no longer depends on speed or step; use
     :attr:`ISO8608Road.grid_dx`."""
-    import warnings
-
     warnings.warn("batch_grid_dx is deprecated: use ISO8608Road.grid_dx (the grid is the "
                   "road's own)", DeprecationWarning, stacklevel=2)  # fmt: skip
     _positive("speed", speed)
     _positive("dt", dt)
     if not isinstance(road, ISO8608Road):
-        raise _param_error("road", f"road must be an ISO8608Road, got {type(road).__name__}")
+        raise param_error("road", f"road must be an ISO8608Road, got {type(road).__name__}")
     return road.grid_dx
 
 
 def _coherency(road: ISO8608Road, n: np.ndarray, width: float) -> np.ndarray:
-    if road.coherence == "independent":
-        return np.zeros_like(n)
-    if road.coherence == "identical":
-        return np.ones_like(n)
-    try:
-        from scipy.special import gamma, kv
-    except ImportError as exc:  # pragma: no cover - scipy is installed with the tests
-        raise ImportError("the isotropic coherence needs scipy (pip install scipy)") from exc
-    nu = 0.5 * road.waviness
-    z = 2 * np.pi * n * width
-    return 2.0 ** (1 - nu) / gamma(nu) * z**nu * kv(nu, z)
+    """The engine's left/right coherency of ``road`` for tracks ``width`` m apart."""
+    return np.asarray(_native.coherency(road._spec(width), np.ascontiguousarray(n, dtype=float)))
 
 
 def _weighting(name: str, f: np.ndarray) -> np.ndarray:
     """|W(f)|^2 of an ISO 2631-1 weighting (the engine's exact analog response)."""
-    try:
-        from .iso2631 import weighting
-    except ImportError:  # pragma: no cover - older tree without the module
-        re, im = _native.weighting_response(name, np.ascontiguousarray(f, dtype=float))
-        return np.asarray(re) ** 2 + np.asarray(im) ** 2
-    return np.abs(weighting(name, f)) ** 2
+    re, im = _native.weighting_response(name, np.ascontiguousarray(f, dtype=float))
+    return np.asarray(re) ** 2 + np.asarray(im) ** 2
 
 
 _GL = {k: np.polynomial.legendre.leggauss(k) for k in (4, 8)}
@@ -569,7 +547,7 @@ class RandomResponse:
         out = {}
         for name, value in self.rms.items():
             head, _, corner = name.rpartition("_")
-            if corner in _CORNERS:
+            if corner in CORNERS:
                 out[f"{head}_rms_{corner}"] = value
             elif name != "seat_accel":
                 out[f"{name}_rms"] = value
@@ -585,7 +563,7 @@ def random_response(
     outputs: Sequence[str] | None = None,
     f_max: float | None = None,
     grid_dx: float | None = None,
-    seat: tuple[float, float] = (0.2, 0.37),
+    seat: tuple[float, float] = DEFAULT_SEAT,
     interpolated: bool = True,
 ) -> RandomResponse:
     """Exact stationary RMS of each output on an ISO 8608 two-track road (no simulation).
@@ -641,7 +619,7 @@ def random_response(
     import pandas as pd
 
     if not isinstance(road, ISO8608Road):
-        raise _param_error("road", f"road must be an ISO8608Road, got {type(road).__name__}")
+        raise param_error("road", f"road must be an ISO8608Road, got {type(road).__name__}")
     full = _outputs(car, controller, seat)
     out = full.select(outputs)
     v = _positive("speed", speed)
@@ -649,8 +627,9 @@ def random_response(
     if f_max is not None:
         f_max = _positive("f_max", f_max)
         if f_max <= lo:
-            raise _param_error(
-                "f_max", f"f_max = {f_max} is invalid: expected > v n_min = {lo:g} Hz"
+            raise param_error(
+                "f_max",
+                f"f_max = {f_max} is invalid: expected > v n_min = {lo:g} Hz",
             )
         hi = min(hi, f_max)
     if grid_dx is not None:
@@ -660,7 +639,7 @@ def random_response(
     lam = np.linalg.eigvals(out.A)
     if np.any(lam.real >= -1e-9 * np.maximum(1.0, np.abs(lam))):
         worst = lam[np.argmax(lam.real)]
-        raise _param_error(
+        raise param_error(
             "controller",
             f"the closed loop is not asymptotically stable (eigenvalue {worst:.4g} rad/s): "
             "there is no stationary response; add dampers (csf, csr, ct) or control",
@@ -683,7 +662,7 @@ def random_response(
                                           np.ndarray, np.ndarray]:
         f, wq = _nodes(ends, order)
         n = f / v
-        G = road_gd_n0(road) * (n / 0.1) ** (-road.waviness) / v
+        G = road_gd_n0(road) * (n / ISO8608_N0) ** (-road.waviness) / v
         if dx is not None:
             G = G * interpolation_gain(n, dx)
         rho = _coherency(road, n, width)
@@ -713,7 +692,7 @@ def random_response(
     )
     if len(wchan) == 3:
         weighted["vibration_total"] = math.sqrt(
-            wms8[0] + (_K_PITCH**2) * wms8[1] + (_K_ROLL**2) * wms8[2]
+            wms8[0] + (K_PITCH**2) * wms8[1] + (K_ROLL**2) * wms8[2]
         )
     psd = pd.DataFrame(S[order], index=pd.Index(f[order], name="f_hz"), columns=list(out.names))
     return RandomResponse(rms, weighted, err, f[order], wq[order], psd, G[order], rho[order])
@@ -721,10 +700,9 @@ def random_response(
 
 def road_gd_n0(road: ISO8608Road) -> float:
     """Class geometric mean ``Gd(n0)`` of an ISO 8608 road, m^3 (A: 16e-6, x4 per class)."""
-    idx = "ABCDEFGH".find(road.road_class)
-    if idx < 0 or len(road.road_class) != 1:
-        raise _param_error("road_class", f"road_class = {road.road_class!r}: expected A-H")
-    return 16e-6 * 4.0**idx
+    if road.road_class not in ISO8608_CLASSES:
+        raise param_error("road_class", f"road_class = {road.road_class!r}: expected A-H")
+    return ISO8608_CLASSES[road.road_class]
 
 
 # --------------------------------------------------------------------------------------------
@@ -740,7 +718,7 @@ def plot_frequency_response(
     excitation: Any = "symmetric",
     f: Any = None,
     phase: bool = False,
-    seat: tuple[float, float] = (0.2, 0.37),
+    seat: tuple[float, float] = DEFAULT_SEAT,
 ) -> Any:
     """Magnitude (and optionally phase) of :func:`frequency_response` for several controllers.
 
@@ -794,7 +772,9 @@ def plot_frequency_response(
             axes[1, j].set_ylabel("phase (deg)")
             axes[1, j].grid(True, which="both", alpha=0.3)
     axes[0, 0].legend()
-    fig.suptitle(f"{excitation if isinstance(excitation, str) else 'two-track'} road, {speed:g} m/s")
+    fig.suptitle(
+        f"{excitation if isinstance(excitation, str) else 'two-track'} road, {speed:g} m/s"
+    )
     return fig
 
 
@@ -803,7 +783,7 @@ def plot_frequency_response(
 # --------------------------------------------------------------------------------------------
 
 #: Input names of :func:`to_control`'s plant: the extra corner forces, then the road inputs.
-CONTROL_INPUT_NAMES = tuple(f"force_{c}" for c in _CORNERS) + INPUT_NAMES[:8]
+CONTROL_INPUT_NAMES = tuple(f"force_{c}" for c in CORNERS) + tuple(INPUT_NAMES[:8])
 
 
 def _state_labels(controller: Any, n: int) -> list[str]:
@@ -834,7 +814,7 @@ def to_control(
 
     Outputs: the ``measurements`` (names of :data:`damperx.LTI_MEASUREMENTS`, all by default;
     noise-free), then those of :data:`OUTPUT_NAMES` not already among them (the metrics'
-    signals: body motion and accelerations, ``seat_accel``, ``travel_*``, ``tire_load_*``,
+    signals: body motion and accelerations, ``seat_accel``, ``travel_*``, ``tyre_load_*``,
     actuator ``force_*``). A design that reads outputs named as measurements can be brought
     back with :meth:`damperx.LTIController.from_control` and run in the engine. The actuator
     is ideal (an actuator lag is not part of the exported model).
@@ -907,7 +887,7 @@ def wheelbase_delay(car: Vehicle, speed: float, pade_order: int | None = None) -
         return tau
     order = int(pade_order)
     if order != pade_order or order < 1:
-        raise _param_error("pade_order", f"pade_order = {pade_order!r}: expected an integer >= 1")
+        raise param_error("pade_order", f"pade_order = {pade_order!r}: expected an integer >= 1")
     _require_control()
     import control
 

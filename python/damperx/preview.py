@@ -47,7 +47,7 @@ import scipy.signal
 
 from .controllers import LTI_MAX_ORDER, LTIController
 from .errors import check_real
-from .errors import param_error as _param_error
+from .errors import param_error
 from .vehicle import Vehicle
 
 __all__ = ["rear_feedforward", "pade"]
@@ -117,20 +117,20 @@ def rear_feedforward(
         ``road_front_right`` (and their rates when the rear has dampers).
     """
     if not isinstance(car, Vehicle):
-        raise _param_error("car", f"car must be a Vehicle, got {type(car).__name__}")
+        raise param_error("car", f"car must be a Vehicle, got {type(car).__name__}")
     v = check_real("speed", speed)
     if not (math.isfinite(v) and v > 0):
-        raise _param_error("speed", f"speed = {speed!r} is invalid: expected a finite number > 0")
+        raise param_error("speed", f"speed = {speed!r} is invalid: expected a finite number > 0")
     bw = check_real("bandwidth", bandwidth)
     if not (math.isfinite(bw) and bw > 0):
-        raise _param_error(
+        raise param_error(
             "bandwidth", f"bandwidth = {bandwidth!r} is invalid: expected a finite number > 0 Hz"
         )
     n = int(pade_order) if float(pade_order) == int(pade_order) else -1
     base = LTIController.from_controller(car, controller)
     n_max = (LTI_MAX_ORDER - base.order) // 2 - 2
     if not 1 <= n <= n_max:
-        raise _param_error(
+        raise param_error(
             "pade_order",
             f"pade_order = {pade_order!r} is invalid: expected an integer in 1..{n_max} (the "
             f"controller has {base.order} states of at most {LTI_MAX_ORDER})",

@@ -95,7 +95,7 @@ def test_builtin_laws_as_lti_reproduce_traces(kind):
     road = damperx.SineRoad(0.005, 8.0, 90.0)
     want = damperx.simulate(car, builtin, road, **kw)
     got = damperx.simulate(car, lti, road, **kw)
-    for q in ("states", "forces", "body_accel", "suspension_travel", "tire_force"):
+    for q in ("states", "forces", "body_accel", "suspension_travel", "tyre_load"):
         rel_close(getattr(got, q), getattr(want, q), 1e-12)
     if kind == "lmfc_levelling":
         rel_close(got.controller_states, want.reference_model, 1e-12)
