@@ -256,7 +256,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         let zero = T::splat(0.0);
         let (mut dx, mut f) = ([zero; N_STATE], [zero; 4]);
         self.coeffs.eval_into(&x, &w, &mut dx, &mut f);
-        let n_active = self.coeffs.n_active();
+        let n_active = self.coeffs.n_integrated();
         let mut stages = [[zero; N_STATE]; 3];
         let mut diverged: Vec<Option<Divergence>> = vec![None; T::LANES];
         let mut alive = T::LANES;
@@ -290,11 +290,19 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 let wi = if end { &w_end } else { &w_mid };
                 self.coeffs.eval_into(xs, wi, k, &mut f_stage)
             };
-            // Without controller states the prefix length is a constant the loops unroll on.
-            if n_active == CTRL {
-                rk4_prefix_in_place(&mut x, &dx, dt, CTRL, &mut stages, &mut stage);
-            } else {
-                rk4_prefix_in_place(&mut x, &dx, dt, n_active, &mut stages, &mut stage);
+            // The prefix length is one of a few constants the loops unroll on.
+            match n_active {
+                CTRL => rk4_prefix_in_place(&mut x, &dx, dt, CTRL, &mut stages, &mut stage),
+                n if n == CTRL + 4 => {
+                    rk4_prefix_in_place(&mut x, &dx, dt, CTRL + 4, &mut stages, &mut stage)
+                }
+                n if n == CTRL + 8 => {
+                    rk4_prefix_in_place(&mut x, &dx, dt, CTRL + 8, &mut stages, &mut stage)
+                }
+                n if n == CTRL + 16 => {
+                    rk4_prefix_in_place(&mut x, &dx, dt, CTRL + 16, &mut stages, &mut stage)
+                }
+                _ => rk4_prefix_in_place(&mut x, &dx, dt, N_STATE, &mut stages, &mut stage),
             }
             if self.reference.is_some() || self.noise.is_some() {
                 self.fill_inputs(t, false, &mut w);

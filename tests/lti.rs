@@ -292,3 +292,53 @@ fn state_space_carries_the_controller_states() {
     close("B", &got.b, &want.b, 1e-12);
     close("C_force", &got.c_force, &want.c_force, 1e-12);
 }
+
+#[test]
+#[ignore = "timing; run with --ignored --nocapture in release"]
+fn time_kernel() {
+    use damperx::dynamics::{Coeffs, Inputs, N_STATE};
+    use damperx::lanes::{f64x8, Real};
+    let car = Vehicle::default();
+    let lmfc = Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap());
+    let n = 8;
+    let meas = names(&[
+        "heave",
+        "heave_rate",
+        "pitch",
+        "pitch_rate",
+        "roll",
+        "roll_rate",
+        "travel_fl",
+        "travel_fr",
+        "travel_rl",
+        "travel_rr",
+    ]);
+    let lti = Controller::Lti(Arc::new(
+        Lti::new(
+            mat(n, n, |i, j| if i == j { -30.0 } else { 0.1 }),
+            mat(n, 10, |_, _| 0.1),
+            mat(4, n, |_, _| 1.0),
+            mat(4, 10, |_, _| 1.0),
+            &meas,
+            "forces",
+        )
+        .unwrap(),
+    ));
+    for (what, c) in [("lmfc", &lmfc), ("lti8", &lti)] {
+        let p: Coeffs<f64x8> = Coeffs::from_lanes(|_| (&car, c));
+        let mut x = [f64x8::splat(0.001); N_STATE];
+        let w = Inputs::zero();
+        let (mut dx, mut f) = ([f64x8::splat(0.0); N_STATE], [f64x8::splat(0.0); 4]);
+        let t = std::time::Instant::now();
+        let reps = 2_000_000;
+        for k in 0..reps {
+            p.eval_into(&x, &w, &mut dx, &mut f);
+            x[k % 29] = x[k % 29] + dx[k % 29] * f64x8::splat(1e-9);
+        }
+        println!(
+            "{what}: {:.1} ns per 8-lane eval ({:e})",
+            t.elapsed().as_secs_f64() / reps as f64 * 1e9,
+            x[0].lane(0)
+        );
+    }
+}
