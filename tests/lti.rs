@@ -333,7 +333,7 @@ fn time_kernel() {
         let reps = 2_000_000;
         for k in 0..reps {
             p.eval_into(&x, &w, &mut dx, &mut f);
-            x[k % 29] = x[k % 29] + dx[k % 29] * f64x8::splat(1e-9);
+            x[k % 29] += dx[k % 29] * f64x8::splat(1e-9);
         }
         println!(
             "{what}: {:.1} ns per 8-lane eval ({:e})",
