@@ -7,6 +7,8 @@ offending input (or ``None``).
 
 from __future__ import annotations
 
+import importlib
+import numbers
 from typing import Any
 
 __all__ = [
@@ -80,8 +82,6 @@ class MissingDependencyError(DamperxError, ImportError):
 
 def require(module: str, extra: str, what: str) -> Any:
     """``module`` imported, or :class:`MissingDependencyError` naming the extra to install."""
-    import importlib
-
     try:
         return importlib.import_module(module)
     except ImportError:
@@ -90,19 +90,19 @@ def require(module: str, extra: str, what: str) -> Any:
         ) from None
 
 
-def param_error(name: str, msg: str) -> ParameterError:
-    """A :class:`ParameterError` with message ``msg`` naming the input ``name``."""
-    err = ParameterError(msg)
+def param_error(
+    name: str, msg: str, cls: type[ParameterError] = ParameterError, *, keyed: bool = False
+) -> ParameterError:
+    """The one way damperx builds an input error: a ``cls`` (a :class:`ParameterError`) with
+    message ``msg`` (``"name: msg"`` when ``keyed``, as a study's ``section.key`` errors read)
+    whose ``parameter`` names the input ``name``."""
+    err = cls(f"{name}: {msg}" if keyed else msg)
     err.parameter = name
     return err
 
 
 def check_real(name: str, value: object) -> float:
     """``value`` as a float, refusing bools, strings and other non-numbers by name."""
-    import numbers
-
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        err = ParameterError(f"{name} = {value!r} is invalid: expected a real number")
-        err.parameter = name
-        raise err
+        raise param_error(name, f"{name} = {value!r} is invalid: expected a real number")
     return float(value)

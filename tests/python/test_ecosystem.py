@@ -178,7 +178,7 @@ def test_batch_traces_dataset_matches_the_arrays():
     # compares with: the bare arrays of the same batch (the mapping form, unchanged), the
     # recorded times, MODEL.md's state order and the SI units of each quantity
     xr = pytest.importorskip("xarray")
-    rec = ["states", "forces", "road", "body_accel", "suspension_travel", "tire_force",
+    rec = ["states", "forces", "road", "body_accel", "suspension_travel", "tyre_load",
            "seat_accel"]  # fmt: skip
     b = _batch(n_roads=3, first_road=4, record=rec, decimate=5)
     ds = b.traces()
@@ -231,7 +231,7 @@ def test_store_summary_equals_a_numpy_loop():
     # former implementation), on a table with NaN, inf and diverged rows, and a missing point
     import pyarrow as pa
 
-    from damperx.store import summarise
+    from damperx.study.store import summarise
 
     study = damperx.Study({"vehicle": {"ms": [1200.0, 1300.0, 1400.0, 1500.0]},
                            "road": {"type": "sine"}, "run": {"n_roads": 6}})  # fmt: skip
