@@ -87,9 +87,9 @@ fn streamed_metrics_are_their_definitions_on_the_traces() {
         close(col(&format!("travel_peak_{corner}")), peak(&travel), "travel");
         let tyre = measured(&|k| car.kt * (tr.road[4 * k + c] - state(k, 6 + 2 * c)));
         let tyre_rms = rms(&tyre);
-        close(col(&format!("tire_load_rms_{corner}")), tyre_rms, "tyre load");
+        close(col(&format!("tyre_load_rms_{corner}")), tyre_rms, "tyre load");
         close(
-            col(&format!("tire_load_ratio_{corner}")),
+            col(&format!("tyre_load_ratio_{corner}")),
             tyre_rms / static_load(c),
             "tyre load ratio",
         );
