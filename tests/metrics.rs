@@ -1,8 +1,9 @@
 //! The streamed metrics of `src/metrics.rs` against their definitions evaluated here on the
 //! full traces of the same run (`Batch::replay`): the window (samples from `warmup_steps` on),
 //! r.m.s. and peaks of the body states and accelerations, the suspension travel and dynamic
-//! tyre load recomputed from the states by MODEL.md's formulas (`d_i = z + l_i theta + s_i phi
-//! - zu_i`, `kt (zr_i - zu_i)`), the tyre-load ratio against MODEL.md's static wheel load, the
+//! tyre load recomputed from the states by MODEL.md's formulas
+//! (`d_i = z + l_i theta + s_i phi - zu_i`, `kt (zr_i - zu_i)`), the tyre-load ratio against
+//! MODEL.md's static wheel load, the
 //! seat signal `heave - x theta'' + y phi''` weighted from t = 0, and the vibration total value
 //! with ISO 2631-1's factors 0.4 (pitch) and 0.63 (roll).
 
@@ -97,12 +98,12 @@ fn streamed_metrics_are_their_definitions_on_the_traces() {
         let tyre = measured(&|k| car.kt * (tr.road[4 * k + c] - state(k, 6 + 2 * c)));
         let tyre_rms = rms(&tyre);
         close(
-            col(&format!("tire_load_rms_{corner}")),
+            col(&format!("tyre_load_rms_{corner}")),
             tyre_rms,
             "tyre load",
         );
         close(
-            col(&format!("tire_load_ratio_{corner}")),
+            col(&format!("tyre_load_ratio_{corner}")),
             tyre_rms / static_load(c),
             "tyre load ratio",
         );
