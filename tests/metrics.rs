@@ -73,7 +73,12 @@ fn streamed_metrics_are_their_definitions_on_the_traces() {
         close(col(&format!("{name}_accel_peak")), peak(&acc), name);
     }
     let l = [-car.a, -car.a, car.b, car.b];
-    let s = [car.track / 2.0, -car.track / 2.0, car.track / 2.0, -car.track / 2.0];
+    let s = [
+        car.track / 2.0,
+        -car.track / 2.0,
+        car.track / 2.0,
+        -car.track / 2.0,
+    ];
     let static_load = |c: usize| {
         let (a, b, len) = (car.a, car.b, car.a + car.b);
         let body = if c < 2 { b } else { a };
@@ -84,12 +89,20 @@ fn streamed_metrics_are_their_definitions_on_the_traces() {
             state(k, 0) + l[c] * state(k, 2) + s[c] * state(k, 4) - state(k, 6 + 2 * c)
         });
         close(col(&format!("travel_rms_{corner}")), rms(&travel), "travel");
-        close(col(&format!("travel_peak_{corner}")), peak(&travel), "travel");
+        close(
+            col(&format!("travel_peak_{corner}")),
+            peak(&travel),
+            "travel",
+        );
         let tyre = measured(&|k| car.kt * (tr.road[4 * k + c] - state(k, 6 + 2 * c)));
         let tyre_rms = rms(&tyre);
-        close(col(&format!("tire_load_rms_{corner}")), tyre_rms, "tyre load");
         close(
-            col(&format!("tire_load_ratio_{corner}")),
+            col(&format!("tyre_load_rms_{corner}")),
+            tyre_rms,
+            "tyre load",
+        );
+        close(
+            col(&format!("tyre_load_ratio_{corner}")),
             tyre_rms / static_load(c),
             "tyre load ratio",
         );
@@ -118,10 +131,9 @@ fn streamed_metrics_are_their_definitions_on_the_traces() {
     );
     close(col("pitch_aw"), rms(&pitch_w), "pitch_aw");
     close(col("roll_aw"), rms(&roll_w), "roll_aw");
-    let a_v = (rms(&seat_w).powi(2)
-        + (0.4 * rms(&pitch_w)).powi(2)
-        + (0.63 * rms(&roll_w)).powi(2))
-    .sqrt();
+    let a_v =
+        (rms(&seat_w).powi(2) + (0.4 * rms(&pitch_w)).powi(2) + (0.63 * rms(&roll_w)).powi(2))
+            .sqrt();
     close(col("vibration_total"), a_v, "vibration_total");
     close(
         col("msdv"),
