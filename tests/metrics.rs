@@ -1,10 +1,10 @@
 //! The streamed metrics of `src/metrics.rs` against their definitions evaluated here on the
 //! full traces of the same run (`Batch::replay`): the window (samples from `warmup_steps` on),
 //! r.m.s. and peaks of the body states and accelerations, the suspension travel and dynamic
-//! tyre load recomputed from the states by MODEL.md's formulas (`d_i = z + l_i theta + s_i phi
-//! - zu_i`, `kt (zr_i - zu_i)`), the tyre-load ratio against MODEL.md's static wheel load, the
-//! seat signal `heave - x theta'' + y phi''` weighted from t = 0, and the vibration total value
-//! with ISO 2631-1's factors 0.4 (pitch) and 0.63 (roll).
+//! tyre load recomputed from the states by MODEL.md's formulas
+//! (`d_i = z + l_i theta + s_i phi - zu_i`, `kt (zr_i - zu_i)`), the tyre-load ratio against
+//! MODEL.md's static wheel load, the seat signal `heave - x theta'' + y phi''` weighted from
+//! t = 0, and the vibration total value with ISO 2631-1's factors 0.4 (pitch) and 0.63 (roll).
 
 use damperx::comfort::{Weighting, WeightingFilter};
 use damperx::ensemble::{Batch, BatchRoad};
