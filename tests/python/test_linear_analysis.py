@@ -232,7 +232,7 @@ def test_random_response_matches_adaptive_quadrature(car, ctrl, waviness):
     n = A.shape[0]
     L, v, width = car.wheelbase, SPEED, 1.4
     gd0 = 1024e-6  # class D (MODEL.md: 16, 64, 256, 1024 ... x1e-6)
-    # closed-form isotropic coherency: w = 3 -> (1 + z) e^-z, w = 1 -> e^-z (iso8608.rs docs)
+    # closed-form isotropic coherency: w = 3 -> (1 + z) e^-z, w = 1 -> e^-z (src/road/iso8608/coherency.rs docs)
     rho_fn = {3.0: lambda z: (1 + z) * np.exp(-z), 1.0: lambda z: np.exp(-z)}[waviness]
     seat = (0.2, 0.37)
 
