@@ -9,6 +9,10 @@ Note: with no demand (r = 0) the LMFC reference model stays at rest (xm = 0), so
 as a PD with gains scaled by ``s = km - am*kd/kp`` (``kp_eff = s*kp``, ``kd_eff = s*kd``);
 ride-comfort LMFC optima therefore form a family, reported through ``effective_pd``.
 
+Any other family is the user's: ``controller_factory`` maps a dict of named parameters to a
+damperx controller (for example a ``damperx.LTIController`` whose matrices depend on a gain
+and a corner frequency), with ``params``, ``x0`` and ``bounds`` naming the search.
+
 pandas and scipy are imported when a search runs (``import damperx`` stays light).
 """
 
@@ -17,13 +21,13 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
 from ..batch import batch
-from ..controllers import LMFC, PD
+from ..controllers import LMFC, PD, _ControlLaw
 from ..errors import check_real, param_error, ParameterError
 from ..roads import ISO8608Road
 from ..run import CORNERS
@@ -46,6 +50,8 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float, bool]] = {
 _PARAMS = {"pd": ("kp", "kd"), "lmfc": ("kp", "kd", "am", "km")}
 _STATS = ("mean", "max", "p95")
 _METHODS = ("nelder-mead", "powell", "cobyla", "differential_evolution")
+#: Columns of :attr:`OptimizeResult.history` besides the parameters (so no parameter's name).
+_HISTORY = ("objective", "force", "travel", "diverged", "penalty", "feasible", "status")
 
 
 
@@ -108,14 +114,16 @@ class OptimizeResult:
     Attributes
     ----------
     gains : dict
-        The best feasible design found (``bm = -am`` for LMFC).
-    controller : PD or LMFC
+        The best feasible design found (``bm = -am`` for LMFC); with a
+        ``controller_factory``, every parameter it was called with (``x0``'s keys).
+    controller : PD, LMFC or the factory's controller
     objective, force, travel : float
         Its ensemble objective and constraint statistics.
     feasible : bool
         Whether it meets every limit.
     effective_pd : dict
-        For LMFC, the PD gains it equals when r = 0 (see the module note).
+        For LMFC, the PD gains it equals when r = 0 (see the module note); empty for a
+        ``controller_factory``.
     n_evaluations : int
     history : pandas.DataFrame
         Every evaluation: gains, objective, force, travel, penalty, status.
@@ -137,7 +145,7 @@ class OptimizeResult:
 def optimize(
     car: Any = None,
     road: Any = None,
-    controller_type: str = "lmfc",
+    controller_type: str | None = None,
     n_roads: int = 16,
     seed: Any = 0,
     speed: float = 20.0,
@@ -159,6 +167,7 @@ def optimize(
     penalty: float = 100.0,
     rng: Any = None,
     threads: int | None = None,
+    controller_factory: Callable[[dict[str, float]], Any] | None = None,
 ) -> OptimizeResult:
     """Choose PD or LMFC gains that minimise a comfort objective under force/travel limits.
 
@@ -168,8 +177,9 @@ def optimize(
         The paper's car by default.
     road : road, optional
         ``ISO8608Road("C")`` by default; random roads are ``0..n_roads-1`` of ``seed``.
-    controller_type : {"lmfc", "pd"}
-        LMFC optimises kp, kd, am, km with ``bm = -am``; PD optimises kp, kd.
+    controller_type : {"lmfc", "pd"}, optional
+        LMFC (the default) optimises kp, kd, am, km with ``bm = -am``; PD optimises kp, kd.
+        Not with ``controller_factory``.
     n_roads, seed, speed, duration, dt
         The fixed ensemble (common random numbers: the objective is deterministic); ``seed``
         may be a SeedSequence or Generator, mapped once to the master seed.
@@ -187,10 +197,15 @@ def optimize(
         percentile over roads.
     params : sequence of str, optional
         The gains to vary (default all of the type's); the others stay at ``x0``.
+        Required with ``controller_factory``.
     x0 : mapping, optional
-        Starting gains (default the paper's Table 2: kp 20, kd 5, am -80, km -17.1).
+        Starting gains (default the paper's Table 2: kp 20, kd 5, am -80, km -17.1). With
+        ``controller_factory``, required: a value for every one of ``params``, and its other
+        keys are fixed parameters passed to the factory as they are.
     bounds : mapping, optional
-        ``gain -> (low, high)``, overriding ``DEFAULT_BOUNDS``.
+        ``gain -> (low, high)`` or ``(low, high, log)``, overriding ``DEFAULT_BOUNDS`` (a
+        log-scaled default stays log-scaled when ``low > 0``). With ``controller_factory``,
+        required for every one of ``params`` (linear unless ``log`` is true).
     method : {"nelder-mead", "powell", "cobyla", "differential_evolution"}
         A scipy.optimize method; the search runs in box-scaled coordinates (log for kp, kd).
     maxiter : int, optional
@@ -208,6 +223,12 @@ def optimize(
         and diverging designs score ``penalty * (10 + distance)``.
     threads : int, optional
         Engine threads per evaluation.
+    controller_factory : callable, optional
+        A user-parameterised family: ``controller_factory(p)`` gets a dict of every
+        parameter (``x0``'s keys, ``params`` at the search's values) and returns a damperx
+        controller, e.g. ``lambda p: damperx.LTIController(A=[[-p["wc"]]], ...)``. A
+        ``ParameterError`` it raises (or the engine raises for its design) marks that design
+        refused, as an unstable LMFC is.
 
     Returns
     -------
@@ -224,20 +245,58 @@ def optimize(
     objective = current_name(objective)
     car = Vehicle() if car is None else car
     road = ISO8608Road("C") if road is None else road
-    if controller_type not in _PARAMS:
-        raise param_error(
-            "controller_type",
-            f"{controller_type!r} is not one of {list(_PARAMS)}",
-            keyed=True,
-        )
-    names = tuple(params) if params is not None else _PARAMS[controller_type]
-    for p in names:
-        if p not in _PARAMS[controller_type]:
+    user = controller_factory is not None
+    if user:
+        if not callable(controller_factory):
             raise param_error(
-                "params",
-                f"{p!r} is not a {controller_type} gain {_PARAMS[controller_type]}",
+                "controller_factory",
+                f"{controller_factory!r} is not callable (a function of a parameter dict "
+                "returning a damperx controller)",
+                keyed=True,
+            )  # fmt: skip
+        if controller_type is not None:
+            raise param_error(
+                "controller_type",
+                "give controller_type or controller_factory, not both",
                 keyed=True,
             )
+        for key, val in (("params", params), ("x0", x0), ("bounds", bounds)):
+            if val is None:
+                raise param_error(key, "is required with controller_factory", keyed=True)
+        if isinstance(params, str):
+            params = [params]
+        names = tuple(params)  # type: ignore[arg-type]
+        for p in names:
+            if not isinstance(p, str) or p in _HISTORY:
+                raise param_error(
+                    "params",
+                    f"{p!r} cannot be a parameter name (a string, none of {_HISTORY})",
+                    keyed=True,
+                )
+            if p not in x0:  # type: ignore[operator]
+                raise param_error(f"x0.{p}", "is required: a start for every one of params",
+                                  keyed=True)  # fmt: skip
+            if p not in bounds:  # type: ignore[operator]
+                raise param_error(f"bounds.{p}", "is required: (low, high) for every one of "
+                                  "params", keyed=True)  # fmt: skip
+        if len(set(names)) != len(names):
+            raise param_error("params", f"{list(names)} repeats a name", keyed=True)
+    else:
+        controller_type = "lmfc" if controller_type is None else controller_type
+        if controller_type not in _PARAMS:
+            raise param_error(
+                "controller_type",
+                f"{controller_type!r} is not one of {list(_PARAMS)}",
+                keyed=True,
+            )
+        names = tuple(params) if params is not None else _PARAMS[controller_type]
+        for p in names:
+            if p not in _PARAMS[controller_type]:
+                raise param_error(
+                    "params",
+                    f"{p!r} is not a {controller_type} gain {_PARAMS[controller_type]}",
+                    keyed=True,
+                )
     if not names:
         raise param_error("params", "nothing to optimise", keyed=True)
     for key, val, allowed in (("objective_stat", objective_stat, _STATS),
@@ -252,17 +311,24 @@ def optimize(
             if not v > 0:
                 raise param_error(key, f"{v} is invalid: expected > 0", keyed=True)
             limits[key] = v
-    start = dict(TABLE2)
+    start = {} if user else dict(TABLE2)
     for k, v in (x0 or {}).items():
-        if k not in start:
+        if k not in start and not user:
             raise param_error(f"x0.{k}", "unknown gain", keyed=True)
         start[k] = check_real(f"x0.{k}", v)
     box: dict[str, tuple[float, float, bool]] = {}
     for p in names:
-        lo, hi, log = DEFAULT_BOUNDS[p]
+        lo, hi, log = (math.nan, math.nan, False) if user else DEFAULT_BOUNDS[p]
         if bounds and p in bounds:
-            lo, hi = (check_real(f"bounds.{p}", b) for b in bounds[p])
-            log = log and lo > 0
+            given = bounds[p]
+            if not isinstance(given, (tuple, list)) or len(given) not in (2, 3):
+                raise param_error(f"bounds.{p}", f"{given!r} is not (low, high) or "
+                                  "(low, high, log)", keyed=True)  # fmt: skip
+            lo, hi = (check_real(f"bounds.{p}", b) for b in given[:2])
+            log = bool(given[2]) if len(given) == 3 else log and lo > 0
+            if log and not lo > 0:
+                raise param_error(f"bounds.{p}", f"a log scale needs low > 0, got {lo}",
+                                  keyed=True)  # fmt: skip
         if not lo < hi:
             raise param_error(f"bounds.{p}", f"low {lo} must be below high {hi}", keyed=True)
         box[p] = (lo, hi, log)
@@ -278,8 +344,9 @@ def optimize(
         g = dict(start)
         for p, ui in zip(names, np.clip(u, 0.0, 1.0)):
             lo, hi, log = box[p]
-            g[p] = float(math.exp(math.log(lo) + ui * (math.log(hi) - math.log(lo))) if log
-                         else lo + ui * (hi - lo))  # fmt: skip
+            v = (math.exp(math.log(lo) + ui * (math.log(hi) - math.log(lo))) if log
+                 else lo + ui * (hi - lo))  # fmt: skip
+            g[p] = float(min(max(v, lo), hi))  # exp/log rounding must not leave the box
         return g
 
     def to_u(g: Mapping[str, float]) -> np.ndarray:
@@ -302,6 +369,16 @@ def optimize(
     cache: dict[tuple[float, ...], float] = {}
     scale = [1.0]
 
+    def make(g: Mapping[str, float]) -> Any:
+        if not user:
+            return _controller(controller_type, g)  # type: ignore[arg-type]
+        ctrl = controller_factory(dict(g))  # type: ignore[misc]
+        if not isinstance(ctrl, _ControlLaw):
+            # a wrong factory, not a refused design: re-raised by score, never a penalty
+            raise param_error("controller_factory", f"returned {type(ctrl).__name__}, not a "
+                              "damperx controller", keyed=True)  # fmt: skip
+        return ctrl
+
     def score(u: np.ndarray) -> float:
         u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
         key = tuple(u.tolist())
@@ -310,8 +387,10 @@ def optimize(
         g = to_gains(u)
         row: dict[str, Any] = dict(g)
         try:
-            ev = evaluate(car, _controller(controller_type, g), road, **kwargs)
+            ev = evaluate(car, make(g), road, **kwargs)
         except ParameterError as e:  # UnstableDesignError, StepSizeError, ...
+            if e.parameter == "controller_factory":
+                raise
             ev = None
             row.update(objective=math.nan, force=math.nan, travel=math.nan,
                        status=f"{type(e).__name__}: {e}")  # fmt: skip
@@ -393,8 +472,10 @@ def optimize(
             keyed=True,
         )
     best = feasible.loc[feasible["objective"].idxmin()]
-    gains = {p: float(best[p]) for p in _PARAMS[controller_type]}
-    if controller_type == "lmfc":
+    gains = {p: float(best[p]) for p in (start if user else _PARAMS[controller_type])}
+    if user:
+        eff: dict[str, float] = {}
+    elif controller_type == "lmfc":
         gains["bm"] = -gains["am"]
         s = gains["km"] - gains["am"] * gains["kd"] / gains["kp"]
         eff = {"kp": s * gains["kp"], "kd": s * gains["kd"]}
@@ -402,7 +483,7 @@ def optimize(
         eff = {"kp": gains["kp"], "kd": gains["kd"]}
     return OptimizeResult(
         gains=gains,
-        controller=_controller(controller_type, gains),
+        controller=make(gains),
         objective=float(best["objective"]),
         force=float(best["force"]),
         travel=float(best["travel"]),
@@ -418,7 +499,7 @@ def pareto(
     force_limits: Sequence[float],
     car: Any = None,
     road: Any = None,
-    controller_type: str = "lmfc",
+    controller_type: str | None = None,
     **kwargs: Any,
 ) -> Any:
     """The comfort vs peak-force Pareto front: :func:`optimize` under each force limit.
@@ -451,7 +532,8 @@ def pareto(
         r = optimize(car, road, controller_type, max_force=lim, x0=x0, **kwargs)
         rows.append({"max_force": lim, "objective": r.objective, "force": r.force,
                      "travel": r.travel, **r.gains, "n_evaluations": r.n_evaluations})  # fmt: skip
-        x0 = {k: v for k, v in r.gains.items() if k != "bm"}
+        x0 = {k: v for k, v in r.gains.items()
+              if k != "bm" or kwargs.get("controller_factory") is not None}  # fmt: skip
     out = pd.DataFrame(rows).sort_values("max_force").reset_index(drop=True)
     objective = kwargs.get("objective", "seat_aw")
     out.attrs["units"] = {c: metric_unit(c) for c in out.columns

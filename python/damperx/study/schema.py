@@ -7,7 +7,7 @@ A study is parsed from a TOML file or a dict of the same shape::
     [vehicle]
     ms = [1200.0, 1500.0, 1800.0]      # a list is an axis, a scalar is fixed
     [controller]
-    type = "lmfc"                      # passive | pd | lmfc | skyhook
+    type = "lmfc"                      # passive | pd | lmfc | skyhook | lti
     km = [-17.1, -10.0]
     c_sky = 2000.0                     # skyhook's rate (ignored by the other types)
     [road]
@@ -24,6 +24,16 @@ A study is parsed from a TOML file or a dict of the same shape::
     rate_limit = 5e4                   # N/s
     [sensor_noise]                     # optional RMS (heave, heave_rate, pitch, pitch_rate,
     heave = 1e-3                       # roll, roll_rate) and bandwidth (Hz, default 50)
+
+An ``lti`` controller is a ``damperx.LTIController``: its matrices inline (``A = [[-3.0]]``,
+``B``, ``C``, ``D`` as lists of rows) or from an ``.npz`` file holding arrays ``A``, ``B``,
+``C``, ``D`` (``matrices = "design.npz"``, relative to the TOML file, or to the working
+directory for a dict), with ``measurements = [...]``, ``outputs = "forces" | "modes"`` and an
+optional ``name``. These keys are one design, never axes (a list is a matrix row or the
+measurement list); ``type = ["lmfc", "lti"]`` makes the design one choice of the type axis.
+The study's hash covers the matrices by content (:func:`_lti_digest`), not the file's path:
+an edited ``.npz`` makes another study, a moved or renamed one (or the same matrices inline)
+the same study.
 
 A ``profile`` road reads ``file``, a CSV of x, left, right in metres (one header line
 allowed), or an ASAM OpenCRG file (``.crg``), whose wheel tracks are taken at ``offset`` (m,
@@ -53,6 +63,7 @@ the study's hash (:attr:`Study.sampler`), so a store is never resumed with other
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import textwrap
 from collections.abc import Mapping
@@ -61,7 +72,7 @@ from typing import Any
 import numpy as np
 
 from .. import _native
-from ..controllers import LMFC, PD, Passive, Skyhook
+from ..controllers import LMFC, PD, LTIController, Passive, Skyhook
 from ..errors import param_error
 from ..actuator import Actuator, SensorNoise
 from ..roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
@@ -92,7 +103,11 @@ _CONTROLLER_TYPES: dict[str, tuple[str, ...]] = {
     "pd": ("kp", "kd"),
     "lmfc": ("kp", "kd", "am", "bm", "km"),
     "skyhook": ("c_sky",),
+    "lti": (),  # a design, not gains: the _LTI_KEYS below
 }
+#: Keys of an ``lti`` controller (one design: never axes or ranges, not point parameters).
+_LTI_MATRICES = ("A", "B", "C", "D")
+_LTI_KEYS = (*_LTI_MATRICES, "matrices", "measurements", "outputs", "name")
 #: Controller fields in the order of their result columns.
 _CONTROLLER_FIELDS = ("kp", "kd", "am", "bm", "km", "c_sky")
 #: Optional hardware sections: [actuator] -> damperx.Actuator, [sensor_noise] -> SensorNoise.
@@ -136,7 +151,8 @@ _RUN_DEFAULTS = {"speed": 20.0, "duration": 10.0, "dt": 1e-3, "seed": 0,
 _ROAD_COLUMN = {"class": "road_class", "file": "profile_file", "outside": "profile_outside",
                 "offset": "profile_offset"}  # fmt: skip
 #: The class of each controller and road type (keys as in _CONTROLLER_TYPES, _ROAD_TYPES).
-_CONTROLLER_CLASS = {"passive": Passive, "pd": PD, "lmfc": LMFC, "skyhook": Skyhook}
+_CONTROLLER_CLASS = {"passive": Passive, "pd": PD, "lmfc": LMFC, "skyhook": Skyhook,
+                     "lti": LTIController}  # fmt: skip
 _ROAD_CLASS = {"iso8608": ISO8608Road, "sine": SineRoad, "bump": BumpRoad, "flat": FlatRoad,
                "profile": ProfileRoad}  # fmt: skip
 
@@ -148,7 +164,7 @@ EXAMPLE_STUDY = """\
 [vehicle]                # damperx.Vehicle fields, SI (ms kg, ksf N/m, ...)
 ms = [1200.0, 1500.0, 1800.0]
 [controller]
-type = "lmfc"            # passive | pd | lmfc | skyhook (c_sky) ; bm defaults to -am
+type = "lmfc"            # passive | pd | lmfc | skyhook (c_sky) | lti ; bm defaults to -am
 km = [-17.1, -10.0]
 [road]
 type = "iso8608"         # iso8608 | sine | bump | flat | profile (file = "road.csv" or .crg)
@@ -187,6 +203,10 @@ def config_help() -> str:
     for kind, fields in _CONTROLLER_TYPES.items():
         if fields:
             rows.append(("", f"{kind}: " + keys("controller", dict.fromkeys(fields, _FLOAT))))
+    rows.append(("", "lti: matrices (text: an .npz of arrays A, B, C, D, relative to the TOML) "
+                     "or inline A, B, C, D (lists of rows); measurements (list of text, "
+                     "damperx.LTI_MEASUREMENTS); outputs = forces | modes; name (text); "
+                     "one design, not an axis"))  # fmt: skip
     rows.append(("[road]", "type = " + " | ".join(_ROAD_TYPES)))
     for kind, fields in _ROAD_TYPES.items():
         if fields:
@@ -286,6 +306,12 @@ def _section_from_object(name: str, obj: Any) -> dict[str, Any]:
         if out["travel_limit"] is None:
             out["travel_limit"] = math.inf
         return {k: v for k, v in out.items() if _LIMIT_DEFAULTS.get(k, None) != v}
+    if isinstance(obj, LTIController) and name == "controller":
+        out = {"type": "lti", **{k: getattr(obj, k).tolist() for k in _LTI_MATRICES},
+               "measurements": list(obj.measurements), "outputs": obj.outputs}  # fmt: skip
+        if obj.name is not None:
+            out["name"] = obj.name
+        return out
     kinds = {cls: kind for kind, cls in _CONTROLLER_CLASS.items()}
     if type(obj) in kinds:
         kind = kinds[type(obj)]
@@ -365,8 +391,11 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
         allowed: dict[str, str] = {}
         for k in _options(kinds):
             allowed.update(types[k])
+        lti = sec == "controller" and "lti" in _options(kinds)
+        if lti:
+            out[sec].update(_lti_section(cfg[sec]))
         for key, value in cfg[sec].items():
-            if key == "type":
+            if key == "type" or (lti and key in _LTI_KEYS):
                 continue
             if key not in allowed:
                 raise param_error(
@@ -459,6 +488,68 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
         if not out[sec]:
             del out[sec]
     return out
+
+
+def _lti_section(sec: Mapping[str, Any]) -> dict[str, Any]:
+    """The ``lti`` keys of a controller section, checked and JSON-shaped (matrices as lists
+    of float rows, so the normalised config is stored and re-read unchanged)."""
+    out: dict[str, Any] = {}
+    inline = [k for k in _LTI_MATRICES if k in sec]
+    if "matrices" in sec:
+        if inline:
+            raise param_error(
+                f"controller.{inline[0]}",
+                "give the matrices either inline (A, B, C, D) or as matrices = file.npz, "
+                "not both",
+                keyed=True,
+            )
+        out["matrices"] = _typed("controller.matrices", sec["matrices"], _STR)
+    else:
+        for k in _LTI_MATRICES:
+            if k not in sec:
+                raise param_error(
+                    f"controller.{k}" if inline else "controller.matrices",
+                    "is required for controller type 'lti' (matrices = \"design.npz\" with "
+                    "arrays A, B, C, D, or inline A, B, C, D as lists of rows)",
+                    keyed=True,
+                )
+            try:
+                arr = np.asarray(sec[k], dtype=np.float64)
+            except (TypeError, ValueError):
+                arr = None
+            if arr is None or arr.ndim != 2:
+                raise param_error(
+                    f"controller.{k}",
+                    f"{sec[k]!r} is invalid: expected a matrix (a list of rows of real "
+                    "numbers, all rows of one length)",
+                    keyed=True,
+                )
+            out[k] = arr.tolist()
+    meas = sec.get("measurements", [])
+    if isinstance(meas, str):
+        meas = [meas]
+    if not isinstance(meas, (list, tuple)) or not all(isinstance(m, str) for m in meas):
+        raise param_error(
+            "controller.measurements",
+            f"{meas!r} is invalid: expected a list of measurement names",
+            keyed=True,
+        )
+    out["measurements"] = list(meas)
+    out["outputs"] = _typed("controller.outputs", sec.get("outputs", "forces"), _STR)
+    if "name" in sec:
+        out["name"] = _typed("controller.name", sec["name"], _STR)
+    return out
+
+
+def _lti_digest(arrays: Mapping[str, np.ndarray]) -> str:
+    """SHA-256 of an LTI design's A, B, C, D by content: shape and float64 bytes of each, so
+    the same matrices inline or in any .npz (compressed or not, anywhere) hash alike."""
+    h = hashlib.sha256()
+    for k in _LTI_MATRICES:
+        a = np.ascontiguousarray(arrays[k], dtype="<f8")
+        h.update(f"{k}{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
 
 
 def _ROAD_TYPES_KIND(key: str) -> str:

@@ -181,9 +181,12 @@ class Store:
                 diffs.append(f"sampler: {man.get('sampler')!r} in the store, "
                              f"{self.study.sampler!r} now")  # fmt: skip
             if not diffs:
+                why = [w for w, on in (("a road.file profile", self.study._profiles),
+                                       ("the controller.matrices file",
+                                        "matrices" in self.study.config["controller"]))
+                       if on]  # fmt: skip
                 diffs.append("config hash differs" + (
-                    " (the contents of a road.file profile changed)" if self.study._profiles
-                    else ""))  # fmt: skip
+                    f" (the contents of {' or '.join(why)} changed)" if why else ""))
         if diffs:
             err = param_error(
                 "store",

@@ -22,7 +22,7 @@ from ..batch import _run_batch
 from ..crg import read_crg
 from ..facts import DEFAULT_SEAT
 from ..errors import param_error, ParameterError, StepSizeError, UnstableDesignError
-from ..controllers import LMFC
+from ..controllers import LMFC, LTIController
 from ..roads import FlatRoad, ProfileRoad
 from ..vehicle import Vehicle
 from .sampling import _draw, _sampler_id
@@ -30,7 +30,7 @@ from .schema import (
     _CONTROLLER_CLASS, _CONTROLLER_FIELDS, _CONTROLLER_TYPES, _HARDWARE, _HARDWARE_COLUMN,
     _LIMIT_DEFAULTS, _NOISE_KEYS, _ACTUATOR_KEYS, _PARAM_SECTIONS, _ROAD_CLASS, _ROAD_COLUMN,
     _ROAD_TYPES, _ROAD_TYPES_KIND, _RUN_SCALARS, _VEHICLE_KEYS, MAX_POINTS, _controller_dict,
-    _FLOAT, _normalise, _options,
+    _FLOAT, _LTI_KEYS, _LTI_MATRICES, _lti_digest, _normalise, _options,
 )  # fmt: skip
 from .workers import _road_task
 
@@ -82,6 +82,8 @@ class Study:
         #: Measured profiles of ``road.file``: path as given -> (x, left, right, sha256).
         self._profiles: dict[str, tuple[Any, Any, Any, str]] = {}
         self.config = _normalise(config)
+        #: The ``lti`` design (one LTIController for every lti point) and its content digest.
+        self._lti: tuple[LTIController, str] | None = self._lti_design()
         run = self.config["run"]
         self.n_roads: int = run["n_roads"]
         self.seed: int = run["seed"]
@@ -110,7 +112,8 @@ class Study:
         """SHA-256 of the normalised config: equal hashes give equal results.
 
         A measured profile enters by the SHA-256 of its contents, not its path, so an edited
-        file makes another study and a moved one the same study.
+        file makes another study and a moved one the same study; so do an ``lti``
+        controller's matrices, inline or from ``controller.matrices``.
         """
         config = self.config
         if self._profiles:
@@ -119,6 +122,10 @@ class Study:
             digest = {f: self._profiles[f][3] for f in _options(files)}
             config["road"]["file"] = ([digest[f] for f in files] if isinstance(files, list)
                                       else digest[files])  # fmt: skip
+        if self._lti is not None:  # the matrices by content, not as a path or a text form
+            ctrl = {k: v for k, v in config["controller"].items()
+                    if k not in (*_LTI_MATRICES, "matrices")}  # fmt: skip
+            config = {**config, "controller": {**ctrl, "lti_sha256": self._lti[1]}}
         if self.sampler is not None:
             config = {**config, "sampler": self.sampler}
         text = json.dumps(config, sort_keys=True, separators=(",", ":"))
@@ -147,6 +154,8 @@ class Study:
         axes, ranges = [], []
         for sec in self._sections():
             for key, spec in self.config[sec].items():
+                if sec == "controller" and key in _LTI_KEYS:  # one design, not an axis
+                    continue
                 if isinstance(spec, list):
                     axes.append((sec, key, spec))
                 elif isinstance(spec, dict):
@@ -186,6 +195,7 @@ class Study:
             for sec in self._sections()
             for key, spec in self.config[sec].items()
             if not isinstance(spec, (list, dict)) and key not in _RUN_SCALARS
+            and not (sec == "controller" and key in _LTI_KEYS)
         }
         samples: list[dict[tuple[str, str], float]] = [{}]
         if ranges:
@@ -255,7 +265,11 @@ class Study:
         fields = {k: v for k, v in c.items() if k in _CONTROLLER_TYPES[ctype]}
         if ctype == "lmfc" and "bm" not in fields:
             fields["bm"] = -fields.get("am", LMFC.am)  # unit DC gain, as in Table 2
-        controller = build("controller", _CONTROLLER_CLASS[ctype], fields, {})
+        if ctype == "lti":
+            assert self._lti is not None  # built by __init__ whenever "lti" is a type
+            controller = self._lti[0]
+        else:
+            controller = build("controller", _CONTROLLER_CLASS[ctype], fields, {})
         r = sec("road")
         rtype = r.pop("type")
         rfields = {k: v for k, v in r.items() if k in _ROAD_TYPES[rtype]}
@@ -388,6 +402,52 @@ class Study:
         _run_batch(cars, ctrls, road, n_roads=len(idx), speed=speeds, duration=dt, dt=dt,
               warmup=0.0, progress=False, threads=1, actuator=actuator,
               sensor_noise=noise)  # fmt: skip
+
+    def _lti_design(self) -> tuple[LTIController, str] | None:
+        """The ``lti`` controller of the study (None without one) and its matrices' digest;
+        a ``controller.matrices`` file is read once, relative to :attr:`base_dir`."""
+        c = self.config["controller"]
+        if "lti" not in _options(c["type"]):
+            return None
+        if "matrices" in c:
+            file = c["matrices"]
+            path = os.path.join(self.base_dir, os.path.expanduser(file))
+            try:
+                with np.load(path, allow_pickle=False) as npz:
+                    missing = [k for k in _LTI_MATRICES if k not in npz.files]
+                    if missing:
+                        raise param_error(
+                            "controller.matrices",
+                            f"{file!r} has no array {missing[0]!r} (it holds "
+                            f"{sorted(npz.files)}; an LTI design needs A, B, C, D)",
+                            keyed=True,
+                        )  # fmt: skip
+                    arrays = {k: np.asarray(npz[k], dtype=np.float64) for k in _LTI_MATRICES}
+            except OSError as e:
+                raise param_error(
+                    "controller.matrices",
+                    f"{file!r} cannot be read: {e.strerror or e}",
+                    keyed=True,
+                ) from None
+            except ValueError as e:  # not an .npz (or an object array needing pickle)
+                if isinstance(e, ParameterError):
+                    raise
+                raise param_error(
+                    "controller.matrices",
+                    f"{file!r} is not an .npz of numeric arrays A, B, C, D: {e}",
+                    keyed=True,
+                ) from None
+            where = f" (from {file!r})"
+        else:
+            arrays = {k: np.asarray(c[k], dtype=np.float64) for k in _LTI_MATRICES}
+            where = ""
+        try:
+            ctrl = LTIController(**arrays, measurements=c["measurements"],
+                                 outputs=c["outputs"], name=c.get("name"))  # fmt: skip
+        except ParameterError as e:
+            raise param_error(f"controller.{e.parameter}", f"{e}{where}", type(e),
+                              keyed=True) from None  # fmt: skip
+        return ctrl, _lti_digest(arrays)
 
     def _profile(self, file: str) -> tuple[Any, Any, Any, str]:
         """The (x, left, right, sha256) of a CSV profile, read once per study."""
