@@ -52,7 +52,8 @@ class Study:
         TOML-shaped: sections ``vehicle``, ``controller``, ``road``, ``run`` and optionally
         ``actuator``, ``sensor_noise`` and ``sample``; a list is an axis, a table
         ``{min, max, log}`` a sampled range. Sections may also be damperx objects
-        (``Vehicle``, ``LMFC``, ``Skyhook``, ``ISO8608Road``, ``Actuator``, ``SensorNoise`` ...).
+        (``Vehicle``, ``LMFC``, ``Skyhook``, ``LTIController``, ``ISO8608Road``, ``Actuator``,
+        ``SensorNoise`` ...).
 
     Attributes
     ----------
