@@ -113,7 +113,7 @@ def test_lti_as_one_choice_of_the_type_axis(tmp_path) -> None:
                                       check_exact=True)  # fmt: skip
 
 
-def test_study_from_an_ltcontroller_object_is_the_inline_study(tmp_path) -> None:
+def test_study_from_an_lticontroller_object_is_the_inline_study(tmp_path) -> None:
     # A Study whose controller section is the LTIController object itself: the same points
     # and hash as the TOML text (reference: the TOML parse of the written-out matrices).
     (tmp_path / "s.toml").write_text(_inline())
