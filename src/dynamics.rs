@@ -224,13 +224,13 @@ impl<T: Real> Coeffs<T> {
     /// (positive when the suspension extends).
     #[inline(always)]
     pub fn suspension_travel(&self, x: &[T; N_STATE]) -> [T; 4] {
-        std::array::from_fn(|i| x[0] + self.lever[i] * x[2] + self.side[i] * x[4] - x[6 + 2 * i])
+        crate::simd::corners(|i| x[0] + self.lever[i] * x[2] + self.side[i] * x[4] - x[6 + 2 * i])
     }
 
     /// Rate of suspension deflection at each corner, m/s (positive when extending).
     #[inline(always)]
     pub fn suspension_velocity(&self, x: &[T; N_STATE]) -> [T; 4] {
-        std::array::from_fn(|i| x[1] + self.lever[i] * x[3] + self.side[i] * x[5] - x[7 + 2 * i])
+        crate::simd::corners(|i| x[1] + self.lever[i] * x[3] + self.side[i] * x[5] - x[7 + 2 * i])
     }
 
     /// The linear tyre's dynamic force on wheel i, N: `kt (zr_i - zu_i) + ct (dzr_i - dzu_i)`.
@@ -244,7 +244,7 @@ impl<T: Real> Coeffs<T> {
     /// `-W_i` (the wheel in the air), on a linear one whatever the spring gives.
     #[inline(always)]
     pub fn tyre_load(&self, x: &[T; N_STATE], w: &Inputs<T>) -> [T; 4] {
-        std::array::from_fn(|i| {
+        crate::simd::corners(|i| {
             let p = self.linear_tyre(i, x, w);
             if self.has_unilateral {
                 p.max(self.tyre_floor[i])

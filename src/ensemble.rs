@@ -253,6 +253,22 @@ impl<T, A: Observer<T>, B: Observer<T>> Observer<T> for Both<'_, A, B> {
     }
 }
 
+/// One lane group's march as a [`crate::simd::Task`], so it runs on the lane type's
+/// instruction set.
+struct March<'a, 'r, T, O>(
+    &'a LaneRun<'r, T, LaneRoad<'r>>,
+    &'a mut O,
+    Option<&'a AtomicBool>,
+);
+
+impl<T: Real, O: Observer<T>> crate::simd::Task for March<'_, '_, T, O> {
+    type Output = Result<Vec<Option<Divergence>>>;
+    #[inline(always)]
+    fn run(self) -> Self::Output {
+        self.0.run(self.1, self.2)
+    }
+}
+
 /// Result of one road.
 type RoadResult = ([f64; N_METRICS], Option<Divergence>, Vec<f64>);
 
@@ -627,11 +643,12 @@ impl Batch {
             seat: self.seat,
             out: vec![Vec::new(); T::LANES],
         };
+        // The march runs where T's instruction set is enabled (crate::simd).
         let diverged = match (traces, self.record.is_empty()) {
-            (Some(tr), _) => run.run(&mut Both(&mut metrics, tr), cancel)?,
-            (None, true) => run.run(&mut metrics, cancel)?,
-            (None, false) => run.run(&mut Both(&mut metrics, &mut rec), cancel)?,
-        };
+            (Some(tr), _) => T::enter(March(&run, &mut Both(&mut metrics, tr), cancel)),
+            (None, true) => T::enter(March(&run, &mut metrics, cancel)),
+            (None, false) => T::enter(March(&run, &mut Both(&mut metrics, &mut rec), cancel)),
+        }?;
         let rows = metrics.finish();
         Ok(rows
             .into_iter()
@@ -690,10 +707,21 @@ impl Batch {
     /// setting `cancel` stops it within one lane group's 256 steps.
     pub fn run(&self, progress: &AtomicUsize, cancel: &AtomicBool) -> Result<BatchOutput> {
         self.validate()?;
-        let rows = match self.lanes {
-            1 => self.run_lanes::<f64>(progress, cancel)?,
-            2 => self.run_lanes::<f64x2>(progress, cancel)?,
-            4 => self.run_lanes::<f64x4>(progress, cancel)?,
+        // The lane type of (lanes, SIMD path): results are the same bits on every path.
+        #[cfg(target_arch = "x86_64")]
+        use crate::simd::{Avx2x4, Avx2x8, Avx512x8};
+        use crate::simd::Simd;
+        let simd = crate::simd::active()?;
+        let rows = match (self.lanes, simd) {
+            (1, _) => self.run_lanes::<f64>(progress, cancel)?,
+            (2, _) => self.run_lanes::<f64x2>(progress, cancel)?,
+            #[cfg(target_arch = "x86_64")]
+            (4, Simd::Avx2 | Simd::Avx512) => self.run_lanes::<Avx2x4>(progress, cancel)?,
+            (4, _) => self.run_lanes::<f64x4>(progress, cancel)?,
+            #[cfg(target_arch = "x86_64")]
+            (_, Simd::Avx512) => self.run_lanes::<Avx512x8>(progress, cancel)?,
+            #[cfg(target_arch = "x86_64")]
+            (_, Simd::Avx2) => self.run_lanes::<Avx2x8>(progress, cancel)?,
             _ => self.run_lanes::<f64x8>(progress, cancel)?,
         };
         let n = self.n_steps()?;

@@ -24,14 +24,46 @@ pub fn rk4_step<T: Real, const S: usize>(
     out
 }
 
+/// A derivative for [`rk4_step_with`]: `eval(x, end, k)` writes f(x) at t + h/2
+/// (`end = false`) or t + h (`end = true`) into `k`.
+///
+/// A trait rather than a closure so the hot path can implement it with `#[inline(always)]`:
+/// a closure cannot carry that attribute, and one left out of line would be compiled without
+/// the instruction set [`Real::enter`] enables (see [`crate::simd`]).
+pub trait Derivative<T, const S: usize> {
+    fn eval(&mut self, x: &[T; S], end: bool, k: &mut [T; S]);
+}
+
+struct FnDerivative<F>(F);
+
+impl<T, const S: usize, F: FnMut(&[T; S], bool, &mut [T; S])> Derivative<T, S>
+    for FnDerivative<F>
+{
+    #[inline(always)]
+    fn eval(&mut self, x: &[T; S], end: bool, k: &mut [T; S]) {
+        (self.0)(x, end, k)
+    }
+}
+
 /// [`rk4_step`] updating `x` in place, the derivative written into a buffer by
-/// `f(x, end, k)` (the hot path: no array moves).
+/// `f(x, end, k)` (no array moves).
 #[inline(always)]
 pub fn rk4_step_in_place<T: Real, const S: usize>(
     x: &mut [T; S],
     k1: &[T; S],
     h: f64,
-    mut f: impl FnMut(&[T; S], bool, &mut [T; S]),
+    f: impl FnMut(&[T; S], bool, &mut [T; S]),
+) {
+    rk4_step_with(x, k1, h, &mut FnDerivative(f))
+}
+
+/// [`rk4_step_in_place`] with the derivative given as a [`Derivative`] (the hot path).
+#[inline(always)]
+pub fn rk4_step_with<T: Real, const S: usize>(
+    x: &mut [T; S],
+    k1: &[T; S],
+    h: f64,
+    f: &mut impl Derivative<T, S>,
 ) {
     let hh = T::splat(0.5 * h);
     let hf = T::splat(h);
@@ -44,17 +76,17 @@ pub fn rk4_step_in_place<T: Real, const S: usize>(
     for i in 0..S {
         xs[i] = x[i] + hh * k1[i];
     }
-    f(&xs, false, &mut k);
+    f.eval(&xs, false, &mut k);
     for i in 0..S {
         acc[i] = k[i];
         xs[i] = x[i] + hh * k[i];
     }
-    f(&xs, false, &mut k);
+    f.eval(&xs, false, &mut k);
     for i in 0..S {
         acc[i] = acc[i] + k[i];
         xs[i] = x[i] + hf * k[i];
     }
-    f(&xs, true, &mut k);
+    f.eval(&xs, true, &mut k);
     for i in 0..S {
         x[i] = x[i] + h6 * (k1[i] + two * acc[i] + k[i]);
     }
@@ -122,6 +154,22 @@ impl NoiseSpec {
     }
 }
 
+/// The closed loop's derivative at the middle and end stages of one step.
+struct Stages<'a, T> {
+    coeffs: &'a Coeffs<T>,
+    mid: &'a Inputs<T>,
+    end: &'a Inputs<T>,
+    forces: [T; 4],
+}
+
+impl<T: Real> Derivative<T, N_STATE> for Stages<'_, T> {
+    #[inline(always)]
+    fn eval(&mut self, x: &[T; N_STATE], end: bool, k: &mut [T; N_STATE]) {
+        let w = if end { self.end } else { self.mid };
+        self.coeffs.eval_into(x, w, k, &mut self.forces)
+    }
+}
+
 /// Everything one lane run needs. Slices hold one entry per lane.
 pub struct LaneRun<'a, T, R: ?Sized> {
     pub coeffs: Coeffs<T>,
@@ -169,6 +217,9 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
 
     /// Marches n steps, calling `obs` at every sample. Returns, per lane, where it diverged (if
     /// it did); stops early once every lane has diverged. `cancel` is polled every 256 steps.
+    /// Always inlined, so that inside [`Real::enter`] the whole march is compiled for the
+    /// lane type's instruction set.
+    #[inline(always)]
     pub fn run<O: Observer<T>>(
         &self,
         obs: &mut O,
@@ -244,11 +295,13 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 w_mid.noise = std::array::from_fn(|j| half * (noise[j] + next[j]));
                 w_end.noise = next;
             }
-            let mut f_stage = [zero; 4];
-            rk4_step_in_place(&mut x, &dx, dt, |xs, end, k| {
-                let wi = if end { &w_end } else { &w_mid };
-                self.coeffs.eval_into(xs, wi, k, &mut f_stage)
-            });
+            let mut stages = Stages {
+                coeffs: &self.coeffs,
+                mid: &w_mid,
+                end: &w_end,
+                forces: [zero; 4],
+            };
+            rk4_step_with(&mut x, &dx, dt, &mut stages);
             if self.reference.is_some() || self.noise.is_some() {
                 self.fill_inputs(t, false, &mut w);
                 if self.noise.is_some() {

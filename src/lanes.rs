@@ -37,6 +37,13 @@ pub trait Real:
     fn ge_select(self, o: Self, yes: Self, no: Self) -> Self;
     /// `yes` where `self > o`, else `no`, per lane (false for NaN, as the scalar `>`).
     fn gt_select(self, o: Self, yes: Self, no: Self) -> Self;
+    /// Runs `task` where this lane type's instruction set is enabled: the `#[inline(always)]`
+    /// kernel inlined into its `run` is compiled for it (see [`crate::simd`]). The baseline types
+    /// need nothing and just run it.
+    #[inline(always)]
+    fn enter<K: crate::simd::Task>(task: K) -> K::Output {
+        task.run()
+    }
 }
 
 #[inline(always)]

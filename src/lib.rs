@@ -20,6 +20,7 @@ pub mod linear;
 pub mod metrics;
 pub mod road;
 pub mod run;
+pub mod simd;
 pub mod stationary;
 pub mod vehicle;
 

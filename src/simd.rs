@@ -1,0 +1,494 @@
+//! Runtime choice of the SIMD instruction set the ensemble kernel runs on, so one portable
+//! build (no `target-cpu`) runs the widest kernel the CPU has.
+//!
+//! Three paths, chosen once per process by [`chosen`] (the widest the CPU has, or the one the
+//! environment variable `DAMPERX_SIMD=sse2|avx2|avx512` forces):
+//! - `sse2`: the x86-64 baseline; lanes are `wide`'s `f64x2/4/8` compiled for SSE2 (two
+//!   doubles per register). On other architectures this is `wide`'s portable code.
+//! - `avx2`: lanes of 4 and 8 are [`Pack`]s of 256-bit AVX registers, the kernel compiled with
+//!   `avx,avx2` enabled inside [`Real::enter`].
+//! - `avx512`: lanes of 8 are one 512-bit AVX-512F register (lanes of 4 as on `avx2`).
+//!
+//! Lanes of 1 (plain `f64`) and 2 (`wide::f64x2`) are the same code on every path.
+//!
+//! Bit-identity across paths: every lane operation is the same correctly rounded IEEE
+//! operation (add, sub, mul; sign flips and |x| as bit masks; selects by ordered compares), and
+//! Rust never contracts `a * b + c` into a fused multiply-add, so no path has an FMA another
+//! lacks; FMA is not even enabled. `tests/simd.rs` runs every path the machine has.
+//!
+//! Safety contract of [`Pack`]: its operations execute AVX/AVX-512 instructions, so a `Pack`
+//! may only be created on a CPU that has them. The engine creates them only in
+//! [`crate::ensemble`] after [`Simd::supported`] said yes; the type is not public API.
+
+use std::cell::Cell;
+use std::sync::OnceLock;
+
+use crate::error::{Error, Result};
+
+/// Name of the environment variable that forces a path.
+pub const SIMD_ENV: &str = "DAMPERX_SIMD";
+
+/// An instruction-set path of the ensemble kernel, narrowest first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Simd {
+    Sse2,
+    Avx2,
+    Avx512,
+}
+
+impl Simd {
+    /// Every path, narrowest first.
+    pub const ALL: [Simd; 3] = [Simd::Sse2, Simd::Avx2, Simd::Avx512];
+
+    /// The name `DAMPERX_SIMD` takes and `build_info()` reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Simd::Sse2 => "sse2",
+            Simd::Avx2 => "avx2",
+            Simd::Avx512 => "avx512",
+        }
+    }
+
+    /// Parses a path name; `parameter` names the source in the error.
+    pub fn from_name(parameter: &str, name: &str) -> Result<Self> {
+        Simd::ALL
+            .into_iter()
+            .find(|s| s.name() == name.trim().to_ascii_lowercase())
+            .ok_or_else(|| {
+                Error::invalid(
+                    parameter,
+                    format!("{name:?}"),
+                    format!("sse2, avx2 or avx512 (this CPU has {})", supported_names()),
+                )
+            })
+    }
+
+    /// Whether this CPU can run the path.
+    pub fn supported(self) -> bool {
+        match self {
+            Simd::Sse2 => true,
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx2 => std::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512 => std::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The widest path this CPU has.
+    pub fn best() -> Self {
+        *Simd::ALL
+            .iter()
+            .rev()
+            .find(|s| s.supported())
+            .unwrap_or(&Simd::Sse2)
+    }
+
+    /// Every path this CPU has, narrowest first.
+    pub fn all_supported() -> Vec<Simd> {
+        Simd::ALL.into_iter().filter(|s| s.supported()).collect()
+    }
+
+    /// Roads per lane group that run fastest on this path (measured, BENCHMARKS.md).
+    pub fn default_lanes(self) -> usize {
+        8
+    }
+}
+
+fn supported_names() -> String {
+    Simd::all_supported()
+        .iter()
+        .map(|s| s.name())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The path of this process: `DAMPERX_SIMD` if set (an error if it names no path or one this
+/// CPU lacks), else [`Simd::best`]. Read once.
+pub fn chosen() -> Result<Simd> {
+    static CHOSEN: OnceLock<Result<Simd>> = OnceLock::new();
+    CHOSEN
+        .get_or_init(|| match std::env::var(SIMD_ENV) {
+            Ok(v) if !v.trim().is_empty() => checked(SIMD_ENV, Simd::from_name(SIMD_ENV, &v)?),
+            _ => Ok(Simd::best()),
+        })
+        .clone()
+}
+
+fn checked(parameter: &str, s: Simd) -> Result<Simd> {
+    if s.supported() {
+        Ok(s)
+    } else {
+        Err(Error::invalid(
+            parameter,
+            s.name(),
+            format!("a path this CPU has: {}", supported_names()),
+        ))
+    }
+}
+
+thread_local! {
+    static FORCED: Cell<Option<Simd>> = const { Cell::new(None) };
+}
+
+/// The path batches started on this thread run: the one [`with_simd`] forces, else [`chosen`].
+pub fn active() -> Result<Simd> {
+    match FORCED.with(|f| f.get()) {
+        Some(s) => Ok(s),
+        None => chosen(),
+    }
+}
+
+/// Runs `f` with batches started on this thread forced onto path `s` (an error if the CPU
+/// lacks it). The batch resolves its path once on the calling thread, so its rayon workers
+/// follow.
+pub fn with_simd<R>(s: Simd, f: impl FnOnce() -> R) -> Result<R> {
+    let s = checked("simd", s)?;
+    let before = FORCED.with(|c| c.replace(Some(s)));
+    struct Restore(Option<Simd>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            FORCED.with(|c| c.set(self.0));
+        }
+    }
+    let _restore = Restore(before);
+    Ok(f())
+}
+
+/// Work handed to [`crate::lanes::Real::enter`]. A trait, not a closure, because its `run`
+/// must be `#[inline(always)]` (a closure cannot be) to land inside the function compiled for
+/// the instruction set.
+pub trait Task {
+    type Output;
+    fn run(self) -> Self::Output;
+}
+
+/// `[f(0), f(1), f(2), f(3)]`: the per-corner arrays of the kernel. Not `array::from_fn`,
+/// whose out-of-line helper would leave the lane operations outside the function compiled for
+/// them (see [`Task`]).
+#[inline(always)]
+pub fn corners<T>(mut f: impl FnMut(usize) -> T) -> [T; 4] {
+    [f(0), f(1), f(2), f(3)]
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) use x86::{Avx2x4, Avx2x8, Avx512x8};
+
+/// Lanes built from AVX and AVX-512 registers.
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use std::arch::x86_64::*;
+    use std::ops::{Add, Mul, Neg, Sub};
+
+    use super::Task;
+    use crate::lanes::Real;
+
+    /// One SIMD register of `W` doubles and the operations the lanes need. Every `unsafe fn`
+    /// needs the register's instruction set on the running CPU.
+    pub trait Reg: Copy + Send + Sync + 'static {
+        const W: usize;
+        unsafe fn splat(v: f64) -> Self;
+        /// Loads `W` values from `a[0..W]`.
+        unsafe fn load(a: *const f64) -> Self;
+        unsafe fn store(self, a: *mut f64);
+        unsafe fn add(self, o: Self) -> Self;
+        unsafe fn sub(self, o: Self) -> Self;
+        unsafe fn mul(self, o: Self) -> Self;
+        unsafe fn xor(self, o: Self) -> Self;
+        unsafe fn and(self, o: Self) -> Self;
+        /// `yes` where `a >= b`, else `no` (ordered: false for NaN).
+        unsafe fn select_ge(a: Self, b: Self, yes: Self, no: Self) -> Self;
+        /// `yes` where `a > b`, else `no` (ordered).
+        unsafe fn select_gt(a: Self, b: Self, yes: Self, no: Self) -> Self;
+        /// `yes` where `a < b`, else `no` (ordered).
+        unsafe fn select_lt(a: Self, b: Self, yes: Self, no: Self) -> Self;
+        /// `yes` where `a >= b` or `a` is NaN, else `no`.
+        unsafe fn select_ge_or_nan(a: Self, b: Self, yes: Self, no: Self) -> Self;
+        /// Runs `f` in a function compiled with this register's instruction set, so the
+        /// `#[inline(always)]` kernel inlined into it runs on these registers.
+        unsafe fn enter<K: Task>(task: K) -> K::Output;
+    }
+
+    #[target_feature(enable = "avx,avx2")]
+    unsafe fn in_avx2<K: Task>(task: K) -> K::Output {
+        task.run()
+    }
+
+    #[target_feature(enable = "avx,avx2,avx512f")]
+    unsafe fn in_avx512<K: Task>(task: K) -> K::Output {
+        task.run()
+    }
+
+    impl Reg for __m256d {
+        const W: usize = 4;
+        #[inline(always)]
+        unsafe fn splat(v: f64) -> Self {
+            _mm256_set1_pd(v)
+        }
+        #[inline(always)]
+        unsafe fn load(a: *const f64) -> Self {
+            _mm256_loadu_pd(a)
+        }
+        #[inline(always)]
+        unsafe fn store(self, a: *mut f64) {
+            _mm256_storeu_pd(a, self)
+        }
+        #[inline(always)]
+        unsafe fn add(self, o: Self) -> Self {
+            _mm256_add_pd(self, o)
+        }
+        #[inline(always)]
+        unsafe fn sub(self, o: Self) -> Self {
+            _mm256_sub_pd(self, o)
+        }
+        #[inline(always)]
+        unsafe fn mul(self, o: Self) -> Self {
+            _mm256_mul_pd(self, o)
+        }
+        #[inline(always)]
+        unsafe fn xor(self, o: Self) -> Self {
+            _mm256_xor_pd(self, o)
+        }
+        #[inline(always)]
+        unsafe fn and(self, o: Self) -> Self {
+            _mm256_and_pd(self, o)
+        }
+        #[inline(always)]
+        unsafe fn select_ge(a: Self, b: Self, yes: Self, no: Self) -> Self {
+            _mm256_blendv_pd(no, yes, _mm256_cmp_pd::<_CMP_GE_OQ>(a, b))
+        }
+        #[inline(always)]
+        unsafe fn select_gt(a: Self, b: Self, yes: Self, no: Self) -> Self {
+            _mm256_blendv_pd(no, yes, _mm256_cmp_pd::<_CMP_GT_OQ>(a, b))
+        }
+        #[inline(always)]
+        unsafe fn select_lt(a: Self, b: Self, yes: Self, no: Self) -> Self {
+            _mm256_blendv_pd(no, yes, _mm256_cmp_pd::<_CMP_LT_OQ>(a, b))
+        }
+        #[inline(always)]
+        unsafe fn select_ge_or_nan(a: Self, b: Self, yes: Self, no: Self) -> Self {
+            let m = _mm256_or_pd(
+                _mm256_cmp_pd::<_CMP_GE_OQ>(a, b),
+                _mm256_cmp_pd::<_CMP_UNORD_Q>(a, a),
+            );
+            _mm256_blendv_pd(no, yes, m)
+        }
+        #[inline(always)]
+        unsafe fn enter<K: Task>(task: K) -> K::Output {
+            in_avx2(task)
+        }
+    }
+
+    impl Reg for __m512d {
+        const W: usize = 8;
+        #[inline(always)]
+        unsafe fn splat(v: f64) -> Self {
+            _mm512_set1_pd(v)
+        }
+        #[inline(always)]
+        unsafe fn load(a: *const f64) -> Self {
+            _mm512_loadu_pd(a)
+        }
+        #[inline(always)]
+        unsafe fn store(self, a: *mut f64) {
+            _mm512_storeu_pd(a, self)
+        }
+        #[inline(always)]
+        unsafe fn add(self, o: Self) -> Self {
+            _mm512_add_pd(self, o)
+        }
+        #[inline(always)]
+        unsafe fn sub(self, o: Self) -> Self {
+            _mm512_sub_pd(self, o)
+        }
+        #[inline(always)]
+        unsafe fn mul(self, o: Self) -> Self {
+            _mm512_mul_pd(self, o)
+        }
+        // AVX-512F has the bitwise operations on integer registers only (the _pd forms are
+        // AVX-512DQ); the casts are free.
+        #[inline(always)]
+        unsafe fn xor(self, o: Self) -> Self {
+            _mm512_castsi512_pd(_mm512_xor_si512(
+                _mm512_castpd_si512(self),
+                _mm512_castpd_si512(o),
+            ))
+        }
+        #[inline(always)]
+        unsafe fn and(self, o: Self) -> Self {
+            _mm512_castsi512_pd(_mm512_and_si512(
+                _mm512_castpd_si512(self),
+                _mm512_castpd_si512(o),
+            ))
+        }
+        #[inline(always)]
+        unsafe fn select_ge(a: Self, b: Self, yes: Self, no: Self) -> Self {
+            _mm512_mask_blend_pd(_mm512_cmp_pd_mask::<_CMP_GE_OQ>(a, b), no, yes)
+        }
+        #[inline(always)]
+        unsafe fn select_gt(a: Self, b: Self, yes: Self, no: Self) -> Self {
+            _mm512_mask_blend_pd(_mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, b), no, yes)
+        }
+        #[inline(always)]
+        unsafe fn select_lt(a: Self, b: Self, yes: Self, no: Self) -> Self {
+            _mm512_mask_blend_pd(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b), no, yes)
+        }
+        #[inline(always)]
+        unsafe fn select_ge_or_nan(a: Self, b: Self, yes: Self, no: Self) -> Self {
+            let m = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(a, b) | _mm512_cmp_pd_mask::<_CMP_UNORD_Q>(a, a);
+            _mm512_mask_blend_pd(m, no, yes)
+        }
+        #[inline(always)]
+        unsafe fn enter<K: Task>(task: K) -> K::Output {
+            in_avx512(task)
+        }
+    }
+
+    /// `K` registers of `R` as one lane of `K * R::W` roads. See the module's safety contract.
+    #[derive(Clone, Copy)]
+    pub struct Pack<R, const K: usize>([R; K]);
+
+    /// Lanes of the `avx2` path (4 and 8 roads) and of the `avx512` path (8 roads).
+    pub type Avx2x4 = Pack<__m256d, 1>;
+    pub type Avx2x8 = Pack<__m256d, 2>;
+    pub type Avx512x8 = Pack<__m512d, 1>;
+
+    impl<R: Reg, const K: usize> Pack<R, K> {
+        // Plain loops, not `array::from_fn`: its out-of-line helper would leave the register
+        // operations outside the function compiled for them.
+        #[inline(always)]
+        fn map2(self, o: Self, f: impl Fn(R, R) -> R) -> Self {
+            let mut out = self;
+            for i in 0..K {
+                out.0[i] = f(self.0[i], o.0[i]);
+            }
+            out
+        }
+        #[inline(always)]
+        fn map4(a: Self, b: Self, c: Self, d: Self, f: impl Fn(R, R, R, R) -> R) -> Self {
+            let mut out = a;
+            for i in 0..K {
+                out.0[i] = f(a.0[i], b.0[i], c.0[i], d.0[i]);
+            }
+            out
+        }
+        #[inline(always)]
+        fn to_array(self) -> [f64; 8] {
+            let mut a = [0.0; 8];
+            for i in 0..K {
+                // SAFETY: K * W <= 8 (Real::LANES); the register exists (module contract).
+                unsafe { self.0[i].store(a.as_mut_ptr().add(i * R::W)) }
+            }
+            a
+        }
+    }
+
+    impl<R: Reg, const K: usize> std::fmt::Debug for Pack<R, K> {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.debug_list()
+                .entries(&self.to_array()[..K * R::W])
+                .finish()
+        }
+    }
+
+    // SAFETY (every block below): the module contract, a Pack exists only where R's
+    // instruction set does.
+    impl<R: Reg, const K: usize> Add for Pack<R, K> {
+        type Output = Self;
+        #[inline(always)]
+        fn add(self, o: Self) -> Self {
+            self.map2(o, |a, b| unsafe { a.add(b) })
+        }
+    }
+    impl<R: Reg, const K: usize> Sub for Pack<R, K> {
+        type Output = Self;
+        #[inline(always)]
+        fn sub(self, o: Self) -> Self {
+            self.map2(o, |a, b| unsafe { a.sub(b) })
+        }
+    }
+    impl<R: Reg, const K: usize> Mul for Pack<R, K> {
+        type Output = Self;
+        #[inline(always)]
+        fn mul(self, o: Self) -> Self {
+            self.map2(o, |a, b| unsafe { a.mul(b) })
+        }
+    }
+    impl<R: Reg, const K: usize> Neg for Pack<R, K> {
+        type Output = Self;
+        /// Flips the sign bit (as scalar `-x`, so `-0.0` and NaN signs match).
+        #[inline(always)]
+        fn neg(self) -> Self {
+            self.map2(Self::splat(-0.0), |a, b| unsafe { a.xor(b) })
+        }
+    }
+
+    impl<R: Reg, const K: usize> Real for Pack<R, K> {
+        const LANES: usize = K * R::W;
+        #[inline(always)]
+        fn splat(v: f64) -> Self {
+            Pack([unsafe { R::splat(v) }; K])
+        }
+        #[inline(always)]
+        fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+            let mut a = [0.0; 8];
+            for (i, v) in a.iter_mut().take(Self::LANES).enumerate() {
+                *v = f(i);
+            }
+            let mut out = Self::splat(0.0);
+            for i in 0..K {
+                out.0[i] = unsafe { R::load(a.as_ptr().add(i * R::W)) };
+            }
+            out
+        }
+        #[inline(always)]
+        fn lane(&self, i: usize) -> f64 {
+            assert!(i < Self::LANES);
+            self.to_array()[i]
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            self.map2(Self::splat(f64::from_bits(i64::MAX as u64)), |a, b| unsafe {
+                a.and(b)
+            })
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            Self::map4(self, o, self, o, |a, b, y, n| unsafe {
+                R::select_ge_or_nan(a, b, y, n)
+            })
+        }
+        #[inline(always)]
+        fn clamp_sym(self, limit: Self) -> Self {
+            let lo = Self::map4(self, -limit, -limit, self, |a, b, y, n| unsafe {
+                R::select_lt(a, b, y, n)
+            });
+            Self::map4(self, limit, limit, lo, |a, b, y, n| unsafe {
+                R::select_gt(a, b, y, n)
+            })
+        }
+        #[inline(always)]
+        fn at_limit(self, limit: Self) -> Self {
+            self.abs()
+                .ge_select(limit, Self::splat(1.0), Self::splat(0.0))
+        }
+        #[inline(always)]
+        fn ge_select(self, o: Self, yes: Self, no: Self) -> Self {
+            Self::map4(self, o, yes, no, |a, b, y, n| unsafe {
+                R::select_ge(a, b, y, n)
+            })
+        }
+        #[inline(always)]
+        fn gt_select(self, o: Self, yes: Self, no: Self) -> Self {
+            Self::map4(self, o, yes, no, |a, b, y, n| unsafe {
+                R::select_gt(a, b, y, n)
+            })
+        }
+        #[inline(always)]
+        fn enter<T: Task>(task: T) -> T::Output {
+            // SAFETY: the module contract (a Pack exists only where R's instructions do).
+            unsafe { R::enter(task) }
+        }
+    }
+}
