@@ -224,13 +224,22 @@ impl<T: Real> Coeffs<T> {
     /// (positive when the suspension extends).
     #[inline(always)]
     pub fn suspension_travel(&self, x: &[T; N_STATE]) -> [T; 4] {
-        crate::simd::corners(|i| x[0] + self.lever[i] * x[2] + self.side[i] * x[4] - x[6 + 2 * i])
+        // Loops, not closures, in the kernel: see crate::simd.
+        let mut d = [x[0]; 4];
+        for i in 0..4 {
+            d[i] = x[0] + self.lever[i] * x[2] + self.side[i] * x[4] - x[6 + 2 * i];
+        }
+        d
     }
 
     /// Rate of suspension deflection at each corner, m/s (positive when extending).
     #[inline(always)]
     pub fn suspension_velocity(&self, x: &[T; N_STATE]) -> [T; 4] {
-        crate::simd::corners(|i| x[1] + self.lever[i] * x[3] + self.side[i] * x[5] - x[7 + 2 * i])
+        let mut v = [x[1]; 4];
+        for i in 0..4 {
+            v[i] = x[1] + self.lever[i] * x[3] + self.side[i] * x[5] - x[7 + 2 * i];
+        }
+        v
     }
 
     /// The linear tyre's dynamic force on wheel i, N: `kt (zr_i - zu_i) + ct (dzr_i - dzu_i)`.
@@ -244,14 +253,16 @@ impl<T: Real> Coeffs<T> {
     /// `-W_i` (the wheel in the air), on a linear one whatever the spring gives.
     #[inline(always)]
     pub fn tyre_load(&self, x: &[T; N_STATE], w: &Inputs<T>) -> [T; 4] {
-        crate::simd::corners(|i| {
+        let mut load = [x[0]; 4];
+        for i in 0..4 {
             let p = self.linear_tyre(i, x, w);
-            if self.has_unilateral {
+            load[i] = if self.has_unilateral {
                 p.max(self.tyre_floor[i])
             } else {
                 p
-            }
-        })
+            };
+        }
+        load
     }
 
     /// Closed-loop derivative and the four actuator forces (N) at state `x`, inputs `w`.

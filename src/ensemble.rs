@@ -191,6 +191,7 @@ struct Recorder {
 }
 
 impl<T: Real> Observer<T> for Recorder {
+    #[inline(always)]
     fn observe(&mut self, s: &Sample<'_, T>) {
         let Sample {
             k,
@@ -681,9 +682,9 @@ impl Batch {
     pub fn run(&self, progress: &AtomicUsize, cancel: &AtomicBool) -> Result<BatchOutput> {
         self.validate()?;
         // The lane type of (lanes, SIMD path): results are the same bits on every path.
+        use crate::simd::Simd;
         #[cfg(target_arch = "x86_64")]
         use crate::simd::{Avx2x4, Avx2x8, Avx512x8};
-        use crate::simd::Simd;
         let simd = crate::simd::active()?;
         let rows = match (self.lanes, simd) {
             (1, _) => self.run_lanes::<f64>(progress, cancel)?,

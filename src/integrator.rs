@@ -36,9 +36,7 @@ pub trait Derivative<T, const S: usize> {
 
 struct FnDerivative<F>(F);
 
-impl<T, const S: usize, F: FnMut(&[T; S], bool, &mut [T; S])> Derivative<T, S>
-    for FnDerivative<F>
-{
+impl<T, const S: usize, F: FnMut(&[T; S], bool, &mut [T; S])> Derivative<T, S> for FnDerivative<F> {
     #[inline(always)]
     fn eval(&mut self, x: &[T; S], end: bool, k: &mut [T; S]) {
         (self.0)(x, end, k)
@@ -241,9 +239,11 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
             .as_ref()
             .map(|n| NoiseProcess::new(n.bandwidth, dt));
         let mut z = [[[0.0; 2]; 6]; 8];
-        let mut advance = |first: bool| -> [T; 6] {
+        // Scalar per lane; made lanes by `noise_lanes` outside the closure, which (left out of
+        // line) would not run on the lane type's instruction set (see crate::simd).
+        let mut advance = |first: bool| -> [[f64; 6]; 8] {
             let (Some(spec), Some(g), Some(np)) = (&self.noise, rngs.as_mut(), &process) else {
-                return [T::splat(0.0); 6];
+                return [[0.0; 6]; 8];
             };
             let mut v = [[0.0; 6]; 8];
             for (l, lane) in g.iter_mut().enumerate() {
@@ -258,11 +258,11 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                     v[l][j] = spec.std[j] * z[l][j][0];
                 }
             }
-            std::array::from_fn(|j| T::from_fn(|l| v[l][j]))
+            v
         };
         // The noise at the sample that starts the current step, and at the one that ends it.
-        let mut noise = advance(true);
-        let mut next = advance(false);
+        let mut noise: [T; 6] = noise_lanes(&advance(true));
+        let mut next: [T; 6] = noise_lanes(&advance(false));
         let half = T::splat(0.5);
         let mut w = Inputs::zero();
         self.fill_inputs(0.0, false, &mut w);
@@ -295,7 +295,9 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
             self.fill_inputs((k as f64 + 0.5) * dt, false, &mut w_mid);
             self.fill_inputs(t, true, &mut w_end);
             if self.noise.is_some() {
-                w_mid.noise = std::array::from_fn(|j| half * (noise[j] + next[j]));
+                for j in 0..6 {
+                    w_mid.noise[j] = half * (noise[j] + next[j]);
+                }
                 w_end.noise = next;
             }
             let mut stages = Stages {
@@ -310,7 +312,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 if self.noise.is_some() {
                     noise = next;
                     w.noise = noise;
-                    next = advance(false);
+                    next = noise_lanes(&advance(false));
                 }
             } else {
                 std::mem::swap(&mut w, &mut w_end);
@@ -344,6 +346,16 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         }
         Ok(diverged)
     }
+}
+
+/// Per-lane noise values `v[lane][channel]` as one lane vector per channel.
+#[inline(always)]
+fn noise_lanes<T: Real>(v: &[[f64; 6]; 8]) -> [T; 6] {
+    let mut out = [T::splat(0.0); 6];
+    for j in 0..6 {
+        out[j] = T::from_fn(|l| v[l][j]);
+    }
+    out
 }
 
 fn divergence_of<T: Real>(x: &[T; N_STATE], lane: usize, t: f64) -> Divergence {

@@ -164,14 +164,6 @@ pub trait Task {
     fn run(self) -> Self::Output;
 }
 
-/// `[f(0), f(1), f(2), f(3)]`: the per-corner arrays of the kernel. Not `array::from_fn`,
-/// whose out-of-line helper would leave the lane operations outside the function compiled for
-/// them (see [`Task`]).
-#[inline(always)]
-pub fn corners<T>(mut f: impl FnMut(usize) -> T) -> [T; 4] {
-    [f(0), f(1), f(2), f(3)]
-}
-
 #[cfg(target_arch = "x86_64")]
 pub(crate) use x86::{Avx2x4, Avx2x8, Avx512x8};
 
@@ -336,7 +328,8 @@ mod x86 {
         }
         #[inline(always)]
         unsafe fn select_ge_or_nan(a: Self, b: Self, yes: Self, no: Self) -> Self {
-            let m = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(a, b) | _mm512_cmp_pd_mask::<_CMP_UNORD_Q>(a, a);
+            let m =
+                _mm512_cmp_pd_mask::<_CMP_GE_OQ>(a, b) | _mm512_cmp_pd_mask::<_CMP_UNORD_Q>(a, a);
             _mm512_mask_blend_pd(m, no, yes)
         }
         #[inline(always)]
@@ -449,9 +442,10 @@ mod x86 {
         }
         #[inline(always)]
         fn abs(self) -> Self {
-            self.map2(Self::splat(f64::from_bits(i64::MAX as u64)), |a, b| unsafe {
-                a.and(b)
-            })
+            self.map2(
+                Self::splat(f64::from_bits(i64::MAX as u64)),
+                |a, b| unsafe { a.and(b) },
+            )
         }
         #[inline(always)]
         fn max(self, o: Self) -> Self {
@@ -490,5 +484,82 @@ mod x86 {
             // SAFETY: the module contract (a Pack exists only where R's instructions do).
             unsafe { R::enter(task) }
         }
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+    use crate::lanes::Real;
+
+    /// Every lane operation of a pack against the plain-f64 implementation of [`Real`], bit
+    /// for bit, on the values where IEEE semantics differ (signed zeros, NaN, infinities,
+    /// subnormals), in every lane position. A NaN only has to be a NaN: its sign is not part
+    /// of the contract (`wide`'s SSE2 `f64x8` gives `0 - NaN = -NaN` where scalar `subsd`
+    /// keeps the operand's sign); a diverged lane is reported by where, not by its NaN bits.
+    fn same_as_scalar<T: Real>() {
+        let vals = [
+            -1.0,
+            0.0,
+            -0.0,
+            2.5,
+            f64::NAN,
+            -f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e-310,
+            -3.0e300,
+        ];
+        let n = vals.len();
+        for shift in 0..n {
+            let a = T::from_fn(|l| vals[(l + shift) % n]);
+            let b = T::from_fn(|l| vals[(3 * l + 1) % n]);
+            let (y, z) = (T::splat(7.0), T::splat(-7.0));
+            let ops: [(T, fn(f64, f64) -> f64); 11] = [
+                (a + b, |x, y| x + y),
+                (a - b, |x, y| x - y),
+                (a * b, |x, y| x * y),
+                (-a, |x, _| -x),
+                (a.abs(), |x, _| x.abs()),
+                (a.max(b), |x, y| Real::max(x, y)),
+                (a.clamp_sym(b.abs()), |x, y| Real::clamp_sym(x, y.abs())),
+                (a.at_limit(b), |x, y| Real::at_limit(x, y)),
+                (a.ge_select(b, y, z), |x, y| {
+                    Real::ge_select(x, y, 7.0, -7.0)
+                }),
+                (a.gt_select(b, y, z), |x, y| {
+                    Real::gt_select(x, y, 7.0, -7.0)
+                }),
+                (T::splat(a.lane(0)), |_, _| 0.0),
+            ];
+            for (k, (v, f)) in ops.iter().enumerate().take(10) {
+                for l in 0..T::LANES {
+                    let want = f(a.lane(l), b.lane(l));
+                    let got = v.lane(l);
+                    assert!(
+                        got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                        "{} op {k} lane {l}: {} {}",
+                        std::any::type_name::<T>(),
+                        a.lane(l),
+                        b.lane(l)
+                    );
+                }
+            }
+            let s = ops[10].0;
+            assert!((0..T::LANES).all(|l| s.lane(l).to_bits() == a.lane(0).to_bits()));
+        }
+    }
+
+    #[test]
+    fn packs_are_scalar_ieee_arithmetic() {
+        // compares with: f64's own operators and comparisons
+        if Simd::Avx2.supported() {
+            same_as_scalar::<Avx2x4>();
+            same_as_scalar::<Avx2x8>();
+        }
+        if Simd::Avx512.supported() {
+            same_as_scalar::<Avx512x8>();
+        }
+        same_as_scalar::<crate::lanes::f64x8>();
     }
 }

@@ -185,8 +185,9 @@ impl<T: Real> LaneVibrationStats<T> {
         })
     }
 
-    /// One weighted sample per lane (m/s^2).
-    #[inline]
+    /// One weighted sample per lane (m/s^2). Always inlined: it is part of the kernel that
+    /// [`Real::enter`] compiles for the lane type's instruction set.
+    #[inline(always)]
     pub fn push(&mut self, aw: T) {
         let sq = aw * aw;
         self.sum2.add(sq);
@@ -202,17 +203,24 @@ impl<T: Real> LaneVibrationStats<T> {
         self.pos += 1;
         self.n += 1;
         if self.pos == n_win {
-            self.pos = 0;
-            // Re-sum the window from scratch: bounds any residue of the add/subtract stream.
-            let mut fresh = LaneCompSum::zero();
-            for &v in &self.ring {
-                fresh.add(v);
-            }
-            self.win = fresh;
+            self.resum();
         }
         if self.n >= n_win as u64 {
             self.max_win = self.win.total().max(self.max_win);
         }
+    }
+
+    /// Re-sums the window from scratch once per window: bounds any residue of the
+    /// add/subtract stream. Out of line, once per window.
+    #[cold]
+    #[inline(never)]
+    fn resum(&mut self) {
+        self.pos = 0;
+        let mut fresh = LaneCompSum::zero();
+        for &v in &self.ring {
+            fresh.add(v);
+        }
+        self.win = fresh;
     }
 
     /// Lane `l`'s metrics.
