@@ -96,3 +96,8 @@ __all__ += [
     "evaluate",
     "OptimizeResult",
 ]
+
+# The SIMD path batches run on, chosen at run time (DAMPERX_SIMD forces one; issue 12).
+from ._native import build_info
+
+__all__ += ["build_info"]

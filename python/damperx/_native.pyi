@@ -23,7 +23,7 @@ __all__ = [
     "simulate", "check_batch", "batch", "replay", "interpolation_gain",
     "state_space", "eigenvalues", "force_input",
     "comfort_labels", "metric_units", "comfort_reaction", "weighting_response",
-    "weighting_apply", "weighting_metrics", "comfort_of_accels",
+    "weighting_apply", "weighting_metrics", "comfort_of_accels", "build_info",
     "__version__", "STATE_NAMES", "DEFAULT_ROAD_LENGTH", "GRID_PER_WAVELENGTH",
     "NONSTATIONARY_SHARE", "MIN_STEPS_PER_PERIOD", "DEFAULT_NOISE_BANDWIDTH",
     "STABILITY_TOLERANCE", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS", "ISO8608_CLASSES",
@@ -241,3 +241,14 @@ def weighting_metrics(signal: F64, fs: float, name: str) -> dict[str, float]: ..
 def comfort_of_accels(
     body_accel: F64, dt: float, seat: tuple[float, float], warmup: float
 ) -> dict[str, float]: ...
+
+class BuildInfo(TypedDict):
+    simd: Literal["sse2", "avx2", "avx512"]
+    simd_supported: list[str]
+    simd_env: str | None
+    lanes: int
+    version: str
+    target_arch: str
+    compiled_features: list[str]
+
+def build_info() -> BuildInfo: ...

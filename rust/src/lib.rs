@@ -5,9 +5,10 @@
 //!
 //! Files by concept: `specs/` (what Python passes in), `simulate` (one run), `batch` (batches
 //! and replays), `linear` (state space), `comfort` (ISO 2631 on any signal), `facts` (the
-//! engine's constants and names as module attributes), `errors`.
+//! engine's constants and names as module attributes), `build_info` (the SIMD path), `errors`.
 
 mod batch;
+mod build_info;
 mod comfort;
 mod errors;
 mod facts;
@@ -41,5 +42,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(comfort::weighting_apply, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::weighting_metrics, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::comfort_of_accels, m)?)?;
+    m.add_function(wrap_pyfunction!(build_info::build_info, m)?)?;
     facts::add(m)
 }
