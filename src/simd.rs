@@ -164,6 +164,21 @@ pub trait Task {
     fn run(self) -> Self::Output;
 }
 
+/// Runs `task` in a function compiled for path `s` (which must be one this CPU has, as
+/// [`active`] returns): plain `f64` loops in its `#[inline(always)]` `run` are then
+/// auto-vectorised for `s`'s registers. IEEE operations, never contracted, so the result is
+/// the same on every path.
+pub fn run_on<K: Task>(s: Simd, task: K) -> K::Output {
+    match s {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `s` is supported (the caller's contract, checked by `active`/`with_simd`).
+        Simd::Avx512 if s.supported() => unsafe { x86::in_avx512(task) },
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2 if s.supported() => unsafe { x86::in_avx2(task) },
+        _ => task.run(),
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 pub(crate) use x86::{Avx2x4, Avx2x8, Avx512x8};
 
@@ -171,7 +186,7 @@ pub(crate) use x86::{Avx2x4, Avx2x8, Avx512x8};
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use std::arch::x86_64::*;
-    use std::ops::{Add, Mul, Neg, Sub};
+    use std::ops::{Add, Div, Mul, Neg, Sub};
 
     use super::Task;
     use crate::lanes::Real;
@@ -187,6 +202,7 @@ mod x86 {
         unsafe fn add(self, o: Self) -> Self;
         unsafe fn sub(self, o: Self) -> Self;
         unsafe fn mul(self, o: Self) -> Self;
+        unsafe fn div(self, o: Self) -> Self;
         unsafe fn xor(self, o: Self) -> Self;
         unsafe fn and(self, o: Self) -> Self;
         /// `yes` where `a >= b`, else `no` (ordered: false for NaN).
@@ -203,12 +219,12 @@ mod x86 {
     }
 
     #[target_feature(enable = "avx,avx2")]
-    unsafe fn in_avx2<K: Task>(task: K) -> K::Output {
+    pub(super) unsafe fn in_avx2<K: Task>(task: K) -> K::Output {
         task.run()
     }
 
     #[target_feature(enable = "avx,avx2,avx512f")]
-    unsafe fn in_avx512<K: Task>(task: K) -> K::Output {
+    pub(super) unsafe fn in_avx512<K: Task>(task: K) -> K::Output {
         task.run()
     }
 
@@ -237,6 +253,10 @@ mod x86 {
         #[inline(always)]
         unsafe fn mul(self, o: Self) -> Self {
             _mm256_mul_pd(self, o)
+        }
+        #[inline(always)]
+        unsafe fn div(self, o: Self) -> Self {
+            _mm256_div_pd(self, o)
         }
         #[inline(always)]
         unsafe fn xor(self, o: Self) -> Self {
@@ -297,6 +317,10 @@ mod x86 {
         #[inline(always)]
         unsafe fn mul(self, o: Self) -> Self {
             _mm512_mul_pd(self, o)
+        }
+        #[inline(always)]
+        unsafe fn div(self, o: Self) -> Self {
+            _mm512_div_pd(self, o)
         }
         // AVX-512F has the bitwise operations on integer registers only (the _pd forms are
         // AVX-512DQ); the casts are free.
@@ -406,6 +430,13 @@ mod x86 {
         #[inline(always)]
         fn mul(self, o: Self) -> Self {
             self.map2(o, |a, b| unsafe { a.mul(b) })
+        }
+    }
+    impl<R: Reg, const K: usize> Div for Pack<R, K> {
+        type Output = Self;
+        #[inline(always)]
+        fn div(self, o: Self) -> Self {
+            self.map2(o, |a, b| unsafe { a.div(b) })
         }
     }
     impl<R: Reg, const K: usize> Neg for Pack<R, K> {

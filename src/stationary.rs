@@ -335,20 +335,13 @@ impl StationaryResponse {
         };
         match &self.modal {
             Some(m) => {
-                let mut q = vec![C::new(0.0, 0.0); n_states];
-                for (n, zl, zr) in lines {
-                    let omega = two_pi * n * speed;
-                    let jw = C::new(0.0, omega);
-                    let h = corners(n, zl, zr);
-                    for k in 0..n_states {
-                        let (wh, wr) = (&m.height[k], &m.rate[k]);
-                        let mut num = C::new(0.0, 0.0);
-                        for c in 0..4 {
-                            num += (wh[c] + jw * wr[c]) * h[c];
-                        }
-                        q[k] += num / (jw - m.lambda[k]);
-                    }
+                let q = ModalSum {
+                    modal: m,
+                    lines,
+                    corners,
+                    speed,
                 }
+                .run_on_best();
                 for (i, xi) in x.iter_mut().enumerate() {
                     for k in 0..n_states {
                         *xi += m.v[(i, k)] * q[k];
@@ -382,6 +375,152 @@ impl StationaryResponse {
     }
 }
 
+/// `q_k = sum over lines of (sum_c (H_kc + i w R_kc) h_c) / (i w - lambda_k)`, the modal
+/// coordinates of the stationary state, eight modes per SIMD vector on the widest path
+/// ([`crate::simd`]). Each lane performs the very sequence of IEEE operations `num_complex`
+/// performs for `(wh + jw * wr) * h`, `num +=` and `num / (jw - lambda)` (products by the zero
+/// real part of `jw` included), so the sums are bit-identical to the complex-number loop they
+/// replace (tested against it on every path).
+struct ModalSum<'a, I, F> {
+    modal: &'a Modal,
+    lines: I,
+    corners: F,
+    speed: f64,
+}
+
+impl<I: Iterator<Item = (f64, C, C)>, F: Fn(f64, C, C) -> [C; 4]> ModalSum<'_, I, F> {
+    fn run_on_best(self) -> Vec<C> {
+        self.run_on(crate::simd::active().unwrap_or(crate::simd::Simd::Sse2))
+    }
+
+    fn run_on(self, s: crate::simd::Simd) -> Vec<C> {
+        use crate::lanes::Real;
+        use crate::simd::Simd;
+        match s {
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512 if s.supported() => {
+                crate::simd::Avx512x8::enter(ModalLanes::<crate::simd::Avx512x8, _, _>(self, []))
+            }
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx2 if s.supported() => {
+                crate::simd::Avx2x8::enter(ModalLanes::<crate::simd::Avx2x8, _, _>(self, []))
+            }
+            _ => crate::lanes::f64x8::enter(ModalLanes::<crate::lanes::f64x8, _, _>(self, [])),
+        }
+    }
+}
+
+/// [`ModalSum`] on lanes `T` of 8 modes.
+struct ModalLanes<'a, T, I, F>(ModalSum<'a, I, F>, [T; 0]);
+
+impl<T, I, F> crate::simd::Task for ModalLanes<'_, T, I, F>
+where
+    T: crate::lanes::Real + std::ops::Div<Output = T>,
+    I: Iterator<Item = (f64, C, C)>,
+    F: Fn(f64, C, C) -> [C; 4],
+{
+    type Output = Vec<C>;
+    #[inline(always)]
+    fn run(self) -> Vec<C> {
+        let ModalSum {
+            modal: m,
+            lines,
+            corners,
+            speed,
+        } = self.0;
+        let n = m.lambda.len();
+        struct Chunk<T> {
+            whr: [T; 4],
+            whi: [T; 4],
+            wrr: [T; 4],
+            wri: [T; 4],
+            lr: T,
+            li: T,
+        }
+        let chunks: Vec<Chunk<T>> = (0..n.div_ceil(8))
+            .map(|b| {
+                let at = |j: usize| (8 * b + j < n).then_some(8 * b + j);
+                let col = |f: &dyn Fn(usize) -> f64| T::from_fn(|j| at(j).map_or(0.0, f));
+                let corner = |f: &dyn Fn(usize, usize) -> f64| -> [T; 4] {
+                    let mut out = [T::splat(0.0); 4];
+                    for (c, o) in out.iter_mut().enumerate() {
+                        *o = col(&|k| f(k, c));
+                    }
+                    out
+                };
+                Chunk {
+                    whr: corner(&|k, c| m.height[k][c].re),
+                    whi: corner(&|k, c| m.height[k][c].im),
+                    wrr: corner(&|k, c| m.rate[k][c].re),
+                    wri: corner(&|k, c| m.rate[k][c].im),
+                    // Padding modes get lambda = -1 (a finite quotient, never read).
+                    lr: T::from_fn(|j| at(j).map_or(-1.0, |k| m.lambda[k].re)),
+                    li: col(&|k| m.lambda[k].im),
+                }
+            })
+            .collect();
+        let zero = T::splat(0.0);
+        let mut q: Vec<(T, T)> = vec![(zero, zero); chunks.len()];
+        let two_pi = 2.0 * std::f64::consts::PI;
+        for (wn, zl, zr) in lines {
+            let omega = two_pi * wn * speed;
+            let w = T::splat(omega);
+            let h = corners(wn, zl, zr);
+            let (hr, hi): ([T; 4], [T; 4]) = (
+                [0, 1, 2, 3].map(|c| T::splat(h[c].re)),
+                [0, 1, 2, 3].map(|c| T::splat(h[c].im)),
+            );
+            for (ch, (qr, qi)) in chunks.iter().zip(q.iter_mut()) {
+                let (mut nr, mut ni) = (zero, zero);
+                for c in 0..4 {
+                    // jw * wr: (0 wr.re - w wr.im, 0 wr.im + w wr.re)
+                    let pr = zero * ch.wrr[c] - w * ch.wri[c];
+                    let pi = zero * ch.wri[c] + w * ch.wrr[c];
+                    let (tr, ti) = (ch.whr[c] + pr, ch.whi[c] + pi);
+                    nr = nr + (tr * hr[c] - ti * hi[c]);
+                    ni = ni + (tr * hi[c] + ti * hr[c]);
+                }
+                // num / (jw - lambda), as num_complex divides
+                let (dr, di) = (zero - ch.lr, w - ch.li);
+                let norm = dr * dr + di * di;
+                let re = nr * dr + ni * di;
+                let im = ni * dr - nr * di;
+                *qr = *qr + re / norm;
+                *qi = *qi + im / norm;
+            }
+        }
+        (0..n)
+            .map(|k| C::new(q[k / 8].0.lane(k % 8), q[k / 8].1.lane(k % 8)))
+            .collect()
+    }
+}
+
+/// The complex-number loop [`ModalSum`] replaced, kept as its reference (tests).
+#[cfg(test)]
+fn modal_sum_complex(
+    m: &Modal,
+    lines: impl Iterator<Item = (f64, C, C)>,
+    corners: impl Fn(f64, C, C) -> [C; 4],
+    speed: f64,
+) -> Vec<C> {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let mut q = vec![C::new(0.0, 0.0); m.lambda.len()];
+    for (n, zl, zr) in lines {
+        let omega = two_pi * n * speed;
+        let jw = C::new(0.0, omega);
+        let h = corners(n, zl, zr);
+        for k in 0..q.len() {
+            let (wh, wr) = (&m.height[k], &m.rate[k]);
+            let mut num = C::new(0.0, 0.0);
+            for c in 0..4 {
+                num += (wh[c] + jw * wr[c]) * h[c];
+            }
+            q[k] += num / (jw - m.lambda[k]);
+        }
+    }
+    q
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -393,6 +532,58 @@ mod tests {
             csf: 1500.0,
             csr: 1400.0,
             ..Vehicle::default()
+        }
+    }
+
+    /// Lines of road `index` as `state_for_lines` feeds them to the modal sum.
+    fn comb(index: u64) -> (RoadLines, f64) {
+        let spec = Iso8608::iso(RoadClass::C, Coherence::Isotropic { track_width: 1.59 }).unwrap();
+        let road = RandomRoad::new(spec, 1000.0).unwrap();
+        let gen = Iso8608Generator::new(road).unwrap();
+        let mut lines = RoadLines::default();
+        gen.lines_into(4, index, &mut lines);
+        (lines, road.grid_dx())
+    }
+
+    #[test]
+    fn vectorised_modal_sum_is_the_complex_loop_bit_for_bit() {
+        // compares with: the num_complex loop it replaced (modal_sum_complex), on every SIMD
+        // path this CPU has, for an LMFC loop (14 modes: one chunk of 8 and a padded one) and
+        // one with an actuator lag (more modes)
+        let lag = Actuator {
+            bandwidth: Some(15.0),
+            ..Actuator::IDEAL
+        };
+        let lmfc = Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap());
+        for act in [Actuator::IDEAL, lag] {
+            let resp = StationaryResponse::new(&Vehicle::default(), &lmfc, &act).unwrap();
+            let m = resp.modal.as_ref().expect("modal");
+            let (lines, dx) = comb(3);
+            let it = || {
+                (0..lines.left.len()).map(|i| {
+                    let g = sinc(lines.wavenumber(i) * dx);
+                    (lines.wavenumber(i), lines.left[i] * g, lines.right[i] * g)
+                })
+            };
+            let corners = |n: f64, zl: C, zr: C| {
+                let e = C::from_polar(1.0, -2.0 * std::f64::consts::PI * n * 3.1);
+                [zl, zr, zl * e, zr * e]
+            };
+            let want = modal_sum_complex(m, it(), corners, 20.0);
+            for s in crate::simd::Simd::all_supported() {
+                let got = ModalSum {
+                    modal: m,
+                    lines: it(),
+                    corners,
+                    speed: 20.0,
+                }
+                .run_on(s);
+                assert_eq!(got.len(), want.len());
+                for (g, w) in got.iter().zip(&want) {
+                    assert_eq!(g.re.to_bits(), w.re.to_bits(), "{}", s.name());
+                    assert_eq!(g.im.to_bits(), w.im.to_bits(), "{}", s.name());
+                }
+            }
         }
     }
 
@@ -503,7 +694,36 @@ mod timing {
             c += t.elapsed().as_secs_f64();
             acc += x[0] + p.left[10];
         }
+        // The modal sum alone, vectorised against the complex loop, interleaved.
+        let m = resp.modal.as_ref().unwrap();
+        let it =
+            || (0..lines.left.len()).map(|i| (lines.wavenumber(i), lines.left[i], lines.right[i]));
+        let corners = |n: f64, zl: C, zr: C| {
+            let e = C::from_polar(1.0, -n);
+            [zl, zr, zl * e, zr * e]
+        };
+        let (mut t_vec, mut t_cx) = (0.0, 0.0);
+        for _ in 0..n {
+            let t = std::time::Instant::now();
+            let a = ModalSum {
+                modal: m,
+                lines: it(),
+                corners,
+                speed: 20.0,
+            }
+            .run_on_best();
+            t_vec += t.elapsed().as_secs_f64();
+            let t = std::time::Instant::now();
+            let b = modal_sum_complex(m, it(), corners, 20.0);
+            t_cx += t.elapsed().as_secs_f64();
+            acc += a[0].re + b[0].re;
+        }
         let ms = |v: f64| v / n as f64 * 1e3;
+        println!(
+            "modal sum per road: vectorised {:.3} ms, complex loop {:.3} ms",
+            ms(t_vec),
+            ms(t_cx)
+        );
         println!(
             "new {:.3} ms (modal {}); per road: lines {:.3} ms, synthesis {:.3} ms, x0 {:.3} ms ({acc:e})",
             t_new * 1e3,

@@ -211,9 +211,9 @@ impl<T: Real> LaneVibrationStats<T> {
     }
 
     /// Re-sums the window from scratch once per window: bounds any residue of the
-    /// add/subtract stream. Out of line, once per window.
-    #[cold]
-    #[inline(never)]
+    /// add/subtract stream. Inlined like `push`, so its thousand lane additions run on the
+    /// lane type's instruction set too.
+    #[inline(always)]
     fn resum(&mut self) {
         self.pos = 0;
         let mut fresh = LaneCompSum::zero();
