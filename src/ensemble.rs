@@ -7,10 +7,11 @@
 //! width or chunking, and `replay(i)` reproduces row i exactly.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use rayon::prelude::*;
 
-use crate::actuator::Hardware;
+use crate::actuator::{Actuator, Hardware};
 use crate::controller::Controller;
 use crate::dynamics::{Coeffs, N_STATE};
 use crate::error::{check_non_negative, check_positive, Error, Result};
@@ -148,6 +149,53 @@ struct Scratch {
     response: Option<((Vehicle, Controller), Result<StationaryResponse>)>,
 }
 
+/// Remembers the last few results of `f(key)` in `cache` (most recent first): the set-up that
+/// depends only on (car, controller, actuator[, dt]) — eigenvalue checks, the modal model of
+/// the stationary start — is then paid once per pair, not again by every call of an
+/// optimisation loop or every thread of a batch. The values are those `f` returns, so results
+/// are unchanged.
+fn memo<K: PartialEq, V: Clone>(cache: &Mutex<Vec<(K, V)>>, key: K, f: impl FnOnce() -> V) -> V {
+    const KEEP: usize = 32;
+    if let Some(v) = {
+        let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
+        c.iter().position(|(k, _)| *k == key).map(|i| {
+            let hit = c.remove(i);
+            let v = hit.1.clone();
+            c.insert(0, hit);
+            v
+        })
+    } {
+        return v;
+    }
+    let v = f();
+    let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
+    c.insert(0, (key, v.clone()));
+    c.truncate(KEEP);
+    v
+}
+
+type PairKey = (Vehicle, Controller, Actuator);
+
+/// [`StationaryResponse::new`], remembered per (vehicle, controller, actuator).
+fn stationary_response(v: &Vehicle, c: &Controller, a: &Actuator) -> Result<StationaryResponse> {
+    static CACHE: Mutex<Vec<(PairKey, Result<StationaryResponse>)>> = Mutex::new(Vec::new());
+    memo(&CACHE, (*v, *c, *a), || StationaryResponse::new(v, c, a))
+}
+
+/// The step checks of a pair at `dt` (and, for a stationary start, that it has one),
+/// remembered.
+fn pair_checks(v: &Vehicle, c: &Controller, a: &Actuator, dt: f64, stationary: bool) -> Result<()> {
+    static CACHE: Mutex<Vec<((PairKey, u64, bool), Result<()>)>> = Mutex::new(Vec::new());
+    memo(&CACHE, ((*v, *c, *a), dt.to_bits(), stationary), || {
+        c.validate()?;
+        check_step(v, c, a, dt)?;
+        if stationary {
+            stationary_response(v, c, a)?;
+        }
+        check_bump_stop_step(v, c, a, dt)
+    })
+}
+
 impl Scratch {
     /// The stationary-response model of a pair, or why it has none (not asymptotically
     /// stable), cached for the next lane of the same pair.
@@ -159,7 +207,7 @@ impl Scratch {
     ) -> &Result<StationaryResponse> {
         let hit = matches!(&self.response, Some(((v, c), _)) if v == vehicle && c == controller);
         if !hit {
-            let r = StationaryResponse::new(vehicle, controller, &hardware.actuator);
+            let r = stationary_response(vehicle, controller, &hardware.actuator);
             self.response = Some(((*vehicle, *controller), r));
         }
         &self.response.as_ref().expect("just set").1
@@ -307,12 +355,8 @@ impl Batch {
         for i in 0..self.vehicles.len().max(self.controllers.len()) {
             let pair = (pick(&self.vehicles, i), pick(&self.controllers, i));
             if last != Some(pair) {
-                pair.1.validate()?;
-                check_step(pair.0, pair.1, &self.hardware.actuator, self.dt)?;
-                if self.start == Start::Stationary {
-                    StationaryResponse::new(pair.0, pair.1, &self.hardware.actuator)?;
-                }
-                check_bump_stop_step(pair.0, pair.1, &self.hardware.actuator, self.dt)?;
+                let stationary = self.start == Start::Stationary;
+                pair_checks(pair.0, pair.1, &self.hardware.actuator, self.dt, stationary)?;
                 last = Some(pair);
             }
         }
@@ -379,7 +423,7 @@ impl Batch {
     /// never depends on the other runs of its batch).
     pub fn start_of(&self, vehicle: &Vehicle, controller: &Controller) -> Start {
         self.start_given(|| {
-            StationaryResponse::new(vehicle, controller, &self.hardware.actuator).is_ok()
+            stationary_response(vehicle, controller, &self.hardware.actuator).is_ok()
         })
     }
 
@@ -529,6 +573,12 @@ impl Batch {
                 .resize_with(T::LANES, TwoTrackProfile::default);
             let dx = gen.dx();
             for (l, &road) in lanes.iter().enumerate() {
+                if l >= ids.len() {
+                    // A padding lane repeats the group's last road: its lane reads that road's
+                    // grid (below) and start, not a second copy generated again.
+                    x0[l] = x0[ids.len() - 1];
+                    continue;
+                }
                 let (v, c) = (pick(&self.vehicles, road), pick(&self.controllers, road));
                 let start = self.start_given(|| scratch.response(v, c, &self.hardware).is_ok());
                 let mut lines = std::mem::take(&mut scratch.lines);
@@ -568,7 +618,7 @@ impl Batch {
             .iter()
             .enumerate()
             .map(|(l, _)| match &self.road {
-                BatchRoad::Iso8608(_) => LaneRoad::Grid(&scratch.profiles[l]),
+                BatchRoad::Iso8608(_) => LaneRoad::Grid(&scratch.profiles[l.min(ids.len() - 1)]),
                 BatchRoad::Fixed(r) => LaneRoad::Fixed(r),
             })
             .collect();
@@ -749,12 +799,27 @@ pub fn run_on_threads(
         None => batch.run(progress, cancel),
         Some(0) => Err(Error::invalid("threads", 0, "None or an integer >= 1")),
         Some(n) => {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| {
-                    Error::invalid("threads", n, format!("a pool rayon can build ({e})"))
-                })?;
+            // One pool per thread count for the process: building one costs a thread spawn
+            // per worker, which a small batch would pay on every call.
+            type Pools = Vec<(usize, std::sync::Arc<rayon::ThreadPool>)>;
+            static POOLS: Mutex<Pools> = Mutex::new(Vec::new());
+            let pool = {
+                let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+                match pools.iter().find(|(k, _)| *k == n) {
+                    Some((_, p)) => p.clone(),
+                    None => {
+                        let p = rayon::ThreadPoolBuilder::new()
+                            .num_threads(n)
+                            .build()
+                            .map_err(|e| {
+                                Error::invalid("threads", n, format!("a pool rayon can build ({e})"))
+                            })?;
+                        let p = std::sync::Arc::new(p);
+                        pools.push((n, p.clone()));
+                        p
+                    }
+                }
+            };
             pool.install(|| batch.run(progress, cancel))
         }
     }

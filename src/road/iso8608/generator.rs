@@ -221,7 +221,7 @@ pub struct Iso8608Generator {
     dx: f64,
     fft: Arc<dyn Fft<f64>>,
     /// Coherency at `(k_table + j / RHO_STEPS) / length`, j = 0.. (see [`Self::coherency`]).
-    rho: Vec<f64>,
+    rho: Arc<[f64]>,
     k_table: f64,
     /// FFT buffers of the left and right track.
     left: Vec<Complex64>,
@@ -238,22 +238,45 @@ impl std::fmt::Debug for Iso8608Generator {
     }
 }
 
+/// The FFT plan and coherency table of `road`, computed once per process for each road
+/// definition and shared: they depend on the road alone, and cost milliseconds (the table's
+/// Bessel functions, the plan of a 23,040-point FFT) that a one-road batch or each point of a
+/// sweep would otherwise pay again. A short list, most recent first: a process uses a few
+/// road definitions.
+fn plan_of(road: &RandomRoad, k_table: f64) -> (Arc<dyn Fft<f64>>, Arc<[f64]>) {
+    type Plans = Vec<(RandomRoad, Arc<dyn Fft<f64>>, Arc<[f64]>)>;
+    static PLANS: std::sync::Mutex<Plans> = std::sync::Mutex::new(Vec::new());
+    const KEEP: usize = 8;
+    let mut plans = PLANS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(i) = plans.iter().position(|(r, _, _)| r == road) {
+        let hit = plans.remove(i);
+        let out = (hit.1.clone(), hit.2.clone());
+        plans.insert(0, hit);
+        return out;
+    }
+    let fft = FftPlanner::new().plan_fft_inverse(road.grid_len());
+    let range = road.lines();
+    let points = (range.end() - range.start() + 3) * RHO_STEPS + 1;
+    let rho: Arc<[f64]> = (0..points)
+        .map(|j| {
+            let n = (k_table + j as f64 / RHO_STEPS as f64) * road.line_spacing();
+            road.spec.coherency(n).clamp(0.0, 1.0)
+        })
+        .collect();
+    plans.insert(0, (*road, fft.clone(), rho.clone()));
+    plans.truncate(KEEP);
+    (fft, rho)
+}
+
 impl Iso8608Generator {
     /// A generator for `road` (validated here).
     pub fn new(road: RandomRoad) -> Result<Self> {
         road.validate()?;
         let n_grid = road.grid_len();
-        let fft = FftPlanner::new().plan_fft_inverse(n_grid);
-        let scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
         let range = road.lines();
         let k_table = *range.start() as f64 - 1.0;
-        let points = (range.end() - range.start() + 3) * RHO_STEPS + 1;
-        let rho = (0..points)
-            .map(|j| {
-                let n = (k_table + j as f64 / RHO_STEPS as f64) * road.line_spacing();
-                road.spec.coherency(n).clamp(0.0, 1.0)
-            })
-            .collect();
+        let (fft, rho) = plan_of(&road, k_table);
+        let scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
         Ok(Iso8608Generator {
             road,
             n_grid,
