@@ -34,12 +34,18 @@ import time
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import warnings  # noqa: E402
+
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_batch as bb  # noqa: E402
 
 import damperx  # noqa: E402
+
+# The paper car's linear tyre pulls on class C at 20 m/s (README: findings); the benchmark
+# times that documented case as it is.
+warnings.simplefilter("ignore", damperx.ModelValidityWarning)
 
 
 def numba_peer():

@@ -736,7 +736,11 @@ impl Batch {
         #[cfg(target_arch = "x86_64")]
         use crate::simd::{Avx2x4, Avx2x8, Avx512x8};
         let simd = crate::simd::active()?;
-        let rows = match (self.lanes, simd) {
+        // A batch of fewer roads than a lane group runs on the narrowest lanes that hold
+        // them, so a one-road call does not march seven padding copies (the same bits: the
+        // lane width never changes a road's result).
+        let lanes = self.lanes.min(self.n_roads.next_power_of_two());
+        let rows = match (lanes, simd) {
             (1, _) => self.run_lanes::<f64>(progress, cancel)?,
             (2, _) => self.run_lanes::<f64x2>(progress, cancel)?,
             #[cfg(target_arch = "x86_64")]
