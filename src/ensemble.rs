@@ -705,6 +705,13 @@ impl Batch {
             .chunks(T::LANES)
             .map(|c| c.to_vec())
             .collect();
+        if groups.len() == 1 {
+            // One lane group: run it on this thread, without waking (or waiting for) the pool.
+            let mut scratch = self.scratch()?;
+            let r = self.run_group::<T>(&groups[0], &mut scratch, Some(cancel), None)?;
+            progress.fetch_add(groups[0].len(), Ordering::Relaxed);
+            return Ok(r);
+        }
         let per_group: Vec<Result<Vec<RoadResult>>> = groups
             .par_iter()
             .map_init(
@@ -802,6 +809,8 @@ pub fn run_on_threads(
     match threads {
         None => batch.run(progress, cancel),
         Some(0) => Err(Error::invalid("threads", 0, "None or an integer >= 1")),
+        // One lane group runs on the calling thread whatever the pool (see run_lanes).
+        Some(_) if batch.n_roads <= batch.lanes => batch.run(progress, cancel),
         Some(n) => {
             // One pool per thread count for the process: building one costs a thread spawn
             // per worker, which a small batch would pay on every call.
