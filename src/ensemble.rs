@@ -825,7 +825,11 @@ pub fn run_on_threads(
                             .num_threads(n)
                             .build()
                             .map_err(|e| {
-                                Error::invalid("threads", n, format!("a pool rayon can build ({e})"))
+                                Error::invalid(
+                                    "threads",
+                                    n,
+                                    format!("a pool rayon can build ({e})"),
+                                )
                             })?;
                         let p = std::sync::Arc::new(p);
                         pools.push((n, p.clone()));

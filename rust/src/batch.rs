@@ -85,15 +85,21 @@ pub fn batch<'py>(
     let mut py_err: Option<PyErr> = None;
     let result = py.detach(|| {
         std::thread::scope(|s| {
-            let worker = s.spawn(|| damperx::ensemble::run_on_threads(&b, threads, &done, &cancel));
-            // Poll the worker often (short batches return at once), the interpreter every
-            // 100 ms (signals, progress).
-            let mut ticks = 0u32;
-            while !worker.is_finished() {
-                std::thread::sleep(Duration::from_millis(2));
-                ticks += 1;
-                if ticks % 50 != 0 {
-                    continue;
+            // The worker hands its result over a channel, so a short batch returns the moment
+            // it is done (no polling interval to wait out); the interpreter is visited every
+            // 100 ms meanwhile (signals, progress).
+            let (tx, rx) = std::sync::mpsc::channel();
+            let (b, done, cancel) = (&b, &done, &cancel);
+            let worker = s.spawn(move || {
+                let _ = tx.send(damperx::ensemble::run_on_threads(b, threads, done, cancel));
+            });
+            let r = loop {
+                match rx.recv_timeout(Duration::from_millis(100)) {
+                    Ok(r) => break r,
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                        break Err(Error::Cancelled)
+                    }
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
                 }
                 Python::attach(|py| {
                     if let Err(e) = py.check_signals() {
@@ -106,8 +112,11 @@ pub fn batch<'py>(
                         }
                     }
                 });
-            }
-            worker.join().unwrap_or(Err(Error::Cancelled))
+            };
+            // Joined here, so a panicking worker reads as cancelled (its sender dropped)
+            // instead of unwinding through the scope.
+            let _ = worker.join();
+            r
         })
     });
     if let Some(e) = py_err {
