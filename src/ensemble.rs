@@ -185,7 +185,8 @@ fn stationary_response(v: &Vehicle, c: &Controller, a: &Actuator) -> Result<Stat
 /// The step checks of a pair at `dt` (and, for a stationary start, that it has one),
 /// remembered.
 fn pair_checks(v: &Vehicle, c: &Controller, a: &Actuator, dt: f64, stationary: bool) -> Result<()> {
-    static CACHE: Mutex<Vec<((PairKey, u64, bool), Result<()>)>> = Mutex::new(Vec::new());
+    type Checks = Vec<((PairKey, u64, bool), Result<()>)>;
+    static CACHE: Mutex<Checks> = Mutex::new(Vec::new());
     memo(&CACHE, ((*v, *c, *a), dt.to_bits(), stationary), || {
         c.validate()?;
         check_step(v, c, a, dt)?;

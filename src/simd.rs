@@ -546,7 +546,8 @@ mod tests {
             let a = T::from_fn(|l| vals[(l + shift) % n]);
             let b = T::from_fn(|l| vals[(3 * l + 1) % n]);
             let (y, z) = (T::splat(7.0), T::splat(-7.0));
-            let ops: [(T, fn(f64, f64) -> f64); 11] = [
+            type Scalar = fn(f64, f64) -> f64;
+            let ops: [(T, Scalar); 11] = [
                 (a + b, |x, y| x + y),
                 (a - b, |x, y| x - y),
                 (a * b, |x, y| x * y),
