@@ -25,7 +25,8 @@ def _name(req: str) -> str:
 #: Import names of the distributions that only an extra brings.
 _IMPORT_NAME = {"dask": ["dask", "distributed"], "xarray": ["xarray"], "pdoc": ["pdoc"],
                 "pytest": ["pytest", "_pytest"], "mypy": ["mypy"],
-                "import-linter": ["importlinter", "grimp"]}  # fmt: skip
+                "import-linter": ["importlinter", "grimp"],
+                "numba": ["numba"], "jax": ["jax", "jaxlib"]}  # fmt: skip
 
 
 def _extra_only() -> list[str]:
