@@ -40,11 +40,35 @@ pub enum Quantity {
     Road,
     BodyAccel,
     SuspensionTravel,
-    TireForce,
+    TyreLoad,
     SeatAccel,
 }
 
 impl Quantity {
+    /// Every recordable quantity, in the order [`Quantity::name`] lists them.
+    pub const ALL: [Quantity; 7] = [
+        Quantity::States,
+        Quantity::Forces,
+        Quantity::Road,
+        Quantity::BodyAccel,
+        Quantity::SuspensionTravel,
+        Quantity::TyreLoad,
+        Quantity::SeatAccel,
+    ];
+
+    /// The name `record=` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Quantity::States => "states",
+            Quantity::Forces => "forces",
+            Quantity::Road => "road",
+            Quantity::BodyAccel => "body_accel",
+            Quantity::SuspensionTravel => "suspension_travel",
+            Quantity::TyreLoad => "tyre_load",
+            Quantity::SeatAccel => "seat_accel",
+        }
+    }
+
     pub fn from_name(name: &str) -> Result<Self> {
         Ok(match name {
             "states" => Quantity::States,
@@ -52,13 +76,13 @@ impl Quantity {
             "road" => Quantity::Road,
             "body_accel" => Quantity::BodyAccel,
             "suspension_travel" => Quantity::SuspensionTravel,
-            "tire_force" => Quantity::TireForce,
+            "tyre_load" => Quantity::TyreLoad,
             "seat_accel" => Quantity::SeatAccel,
             other => {
                 return Err(Error::invalid(
                     "record",
                     other,
-                    "states, forces, road, body_accel, suspension_travel, tire_force or \
+                    "states, forces, road, body_accel, suspension_travel, tyre_load or \
                      seat_accel",
                 ))
             }
@@ -179,7 +203,9 @@ type PairKey = (Vehicle, Controller, Actuator);
 /// [`StationaryResponse::new`], remembered per (vehicle, controller, actuator).
 fn stationary_response(v: &Vehicle, c: &Controller, a: &Actuator) -> Result<StationaryResponse> {
     static CACHE: Mutex<Vec<(PairKey, Result<StationaryResponse>)>> = Mutex::new(Vec::new());
-    memo(&CACHE, (*v, *c, *a), || StationaryResponse::new(v, c, a))
+    memo(&CACHE, (*v, c.clone(), *a), || {
+        StationaryResponse::new(v, c, a)
+    })
 }
 
 /// The step checks of a pair at `dt` (and, for a stationary start, that it has one),
@@ -187,14 +213,18 @@ fn stationary_response(v: &Vehicle, c: &Controller, a: &Actuator) -> Result<Stat
 fn pair_checks(v: &Vehicle, c: &Controller, a: &Actuator, dt: f64, stationary: bool) -> Result<()> {
     type Checks = Vec<((PairKey, u64, bool), Result<()>)>;
     static CACHE: Mutex<Checks> = Mutex::new(Vec::new());
-    memo(&CACHE, ((*v, *c, *a), dt.to_bits(), stationary), || {
-        c.validate()?;
-        check_step(v, c, a, dt)?;
-        if stationary {
-            stationary_response(v, c, a)?;
-        }
-        check_bump_stop_step(v, c, a, dt)
-    })
+    memo(
+        &CACHE,
+        ((*v, c.clone(), *a), dt.to_bits(), stationary),
+        || {
+            c.validate()?;
+            check_step(v, c, a, dt)?;
+            if stationary {
+                stationary_response(v, c, a)?;
+            }
+            check_bump_stop_step(v, c, a, dt)
+        },
+    )
 }
 
 impl Scratch {
@@ -209,7 +239,7 @@ impl Scratch {
         let hit = matches!(&self.response, Some(((v, c), _)) if v == vehicle && c == controller);
         if !hit {
             let r = stationary_response(vehicle, controller, &hardware.actuator);
-            self.response = Some(((*vehicle, *controller), r));
+            self.response = Some(((*vehicle, controller.clone()), r));
         }
         &self.response.as_ref().expect("just set").1
     }
@@ -266,7 +296,7 @@ impl<T: Real> Observer<T> for Recorder {
                     Quantity::SuspensionTravel => {
                         out.extend(p.suspension_travel(x).iter().map(|v| v.lane(l)))
                     }
-                    Quantity::TireForce => out.extend(p.tyre_load(x, w).iter().map(|v| v.lane(l))),
+                    Quantity::TyreLoad => out.extend(p.tyre_load(x, w).iter().map(|v| v.lane(l))),
                     Quantity::SeatAccel => out.push(
                         dx[1].lane(l) - self.seat.0 * dx[3].lane(l) + self.seat.1 * dx[5].lane(l),
                     ),

@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::actuator::NoiseProcess;
 use crate::controller::Reference;
-use crate::dynamics::{Coeffs, Inputs, N_BOUNDED, N_STATE};
+use crate::dynamics::{Coeffs, Inputs, CTRL, N_BOUNDED, N_STATE};
 use crate::lanes::Real;
 use crate::road::{corner_input, Road};
 use crate::vehicle::STATE_NAMES;
@@ -86,6 +86,42 @@ pub fn rk4_step_with<T: Real, const S: usize>(
     }
     f.eval(&xs, true, &mut k);
     for i in 0..S {
+        x[i] = x[i] + h6 * (k1[i] + two * acc[i] + k[i]);
+    }
+}
+
+/// [`rk4_step_in_place`] on the first `len` entries only, with caller-owned stage buffers
+/// (the entries past `len` are neither read nor written): the lane kernel's state has room
+/// for controller states that most runs do not use, and those cost nothing then.
+#[inline(always)]
+pub fn rk4_prefix_in_place<T: Real, const S: usize>(
+    x: &mut [T; S],
+    k1: &[T; S],
+    h: f64,
+    len: usize,
+    buf: &mut [[T; S]; 3],
+    f: &mut impl Derivative<T, S>,
+) {
+    let hh = T::splat(0.5 * h);
+    let hf = T::splat(h);
+    let h6 = T::splat(h / 6.0);
+    let two = T::splat(2.0);
+    let [xs, k, acc] = buf;
+    for i in 0..len {
+        xs[i] = x[i] + hh * k1[i];
+    }
+    f.eval(xs, false, k);
+    for i in 0..len {
+        acc[i] = k[i];
+        xs[i] = x[i] + hh * k[i];
+    }
+    f.eval(xs, false, k);
+    for i in 0..len {
+        acc[i] = acc[i] + k[i];
+        xs[i] = x[i] + hf * k[i];
+    }
+    f.eval(xs, true, k);
+    for i in 0..len {
         x[i] = x[i] + h6 * (k1[i] + two * acc[i] + k[i]);
     }
 }
@@ -271,6 +307,8 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         let zero = T::splat(0.0);
         let (mut dx, mut f) = ([zero; N_STATE], [zero; 4]);
         self.coeffs.eval_into(&x, &w, &mut dx, &mut f);
+        let n_active = self.coeffs.n_integrated();
+        let mut stages = [[zero; N_STATE]; 3];
         let mut diverged: Vec<Option<Divergence>> = vec![None; T::LANES];
         let mut alive = T::LANES;
         obs.observe(&Sample {
@@ -300,13 +338,26 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 }
                 w_end.noise = next;
             }
-            let mut stages = Stages {
+            let mut stage = Stages {
                 coeffs: &self.coeffs,
                 mid: &w_mid,
                 end: &w_end,
                 forces: [zero; 4],
             };
-            rk4_step_with(&mut x, &dx, dt, &mut stages);
+            // The prefix length is one of a few constants the loops unroll on.
+            match n_active {
+                CTRL => rk4_prefix_in_place(&mut x, &dx, dt, CTRL, &mut stages, &mut stage),
+                n if n == CTRL + 4 => {
+                    rk4_prefix_in_place(&mut x, &dx, dt, CTRL + 4, &mut stages, &mut stage)
+                }
+                n if n == CTRL + 8 => {
+                    rk4_prefix_in_place(&mut x, &dx, dt, CTRL + 8, &mut stages, &mut stage)
+                }
+                n if n == CTRL + 16 => {
+                    rk4_prefix_in_place(&mut x, &dx, dt, CTRL + 16, &mut stages, &mut stage)
+                }
+                _ => rk4_prefix_in_place(&mut x, &dx, dt, N_STATE, &mut stages, &mut stage),
+            }
             if self.reference.is_some() || self.noise.is_some() {
                 self.fill_inputs(t, false, &mut w);
                 if self.noise.is_some() {

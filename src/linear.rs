@@ -10,7 +10,7 @@ use nalgebra::{Complex, DMatrix};
 
 use crate::actuator::Actuator;
 use crate::controller::Controller;
-use crate::dynamics::{Coeffs, Inputs, ACT, N_ACT, N_STATE};
+use crate::dynamics::{Coeffs, Inputs, ACT, CTRL, N_ACT, N_STATE};
 use crate::error::{Error, Result};
 use crate::vehicle::{Vehicle, N_PLANT};
 
@@ -18,9 +18,17 @@ use crate::vehicle::{Vehicle, N_PLANT};
 /// demands (3) and demand rates (3).
 pub const N_INPUT: usize = 14;
 
+/// Names of the inputs `w`, in order: road heights and vertical velocities (fl fr rl rr), m
+/// and m/s, then the demands and their rates (heave m, pitch and roll rad, per s).
+pub const INPUT_NAMES: [&str; N_INPUT] = [
+    "zr_fl", "zr_fr", "zr_rl", "zr_rr", "dzr_fl", "dzr_fr", "dzr_rl", "dzr_rr", "r_heave",
+    "r_pitch", "r_roll", "dr_heave", "dr_pitch", "dr_roll",
+];
+
 /// `dx = A x + B w`, with `w = [zr(fl fr rl rr), dzr(fl fr rl rr), r(heave pitch roll),
 /// dr(heave pitch roll)]`. The state is the 14 plant states, then the LMFC reference-model
-/// states (3, LMFC only), then the lagged actuator forces (4, with an actuator lag only).
+/// states (3, LMFC only), then the lagged actuator forces (4, with an actuator lag only),
+/// then the states of a user's linear controller (its order, LTI only).
 /// Saturation and rate limits are not linear: the matrices describe the unsaturated loop, in
 /// contact and within the travel limits (the vehicle's tyre model and travel limit are
 /// ignored).
@@ -56,6 +64,7 @@ pub fn active_states(controller: &Controller, actuator: &Actuator) -> Vec<usize>
     if actuator.has_lag() {
         idx.extend(ACT..ACT + N_ACT);
     }
+    idx.extend(CTRL..CTRL + controller.order());
     idx
 }
 
@@ -145,6 +154,87 @@ pub fn force_input(vehicle: &Vehicle) -> Result<Vec<f64>> {
         }
     }
     Ok(out)
+}
+
+/// The closed loop seen as a plant for a further controller: the loop of
+/// [`state_space`] (ideal actuator) with four extra corner forces `u` (N) added to the
+/// actuator command, and the signals of `measurements` as outputs,
+/// `y = c x + d w + du u` (noise-free), so that a user's design on it can be run as an
+/// [`crate::controller::Lti`] that measures the same signals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControlPlant {
+    pub ss: StateSpace,
+    /// n x 4: dx/du.
+    pub bu: Vec<f64>,
+    /// ny x n, ny x 14, ny x 4, row-major.
+    pub c: Vec<f64>,
+    pub d: Vec<f64>,
+    pub du: Vec<f64>,
+}
+
+/// [`ControlPlant`] of (vehicle, controller) with the measurement signals `measurements`.
+/// Every column is the kernel's own derivative or measurement at a unit state or input.
+pub fn control_plant(
+    vehicle: &Vehicle,
+    controller: &Controller,
+    measurements: &[crate::controller::Measurement],
+) -> Result<ControlPlant> {
+    use crate::controller::Measurement;
+    let ss = state_space(vehicle, controller)?;
+    let fu = force_input(vehicle)?;
+    let idx = active_states(controller, &Actuator::IDEAL);
+    let n = ss.n;
+    let lin = vehicle.linearised();
+    let p: Coeffs<f64> = Coeffs::from_lanes(|_| (&lin, controller));
+    let signal = |m: Measurement, x: &[f64; N_STATE], w: &Inputs<f64>| -> f64 {
+        match m {
+            Measurement::BodyAccel(j) => p.eval(x, w).0[1 + 2 * j],
+            _ => p.measure(m, x, w, &[x[0], x[2], x[4]], &[x[1], x[3], x[5]]),
+        }
+    };
+    let ny = measurements.len();
+    let (mut c, mut d, mut du) = (
+        vec![0.0; ny * n],
+        vec![0.0; ny * N_INPUT],
+        vec![0.0; ny * 4],
+    );
+    for (k, &m) in measurements.iter().enumerate() {
+        for (j, &sj) in idx.iter().enumerate() {
+            let mut x = [0.0; N_STATE];
+            x[sj] = 1.0;
+            c[k * n + j] = signal(m, &x, &Inputs::zero());
+        }
+        for j in 0..N_INPUT {
+            let mut w = [0.0; N_INPUT];
+            w[j] = 1.0;
+            d[k * N_INPUT + j] = signal(m, &[0.0; N_STATE], &inputs_from(&w));
+        }
+        if let Measurement::BodyAccel(j) = m {
+            for i in 0..4 {
+                du[k * 4 + i] = fu[(1 + 2 * j) * 4 + i];
+            }
+        }
+    }
+    // dx/du: the plant rows from the force input; a controller state moves with u only
+    // through an acceleration it measures.
+    let mut bu = vec![0.0; n * 4];
+    for r in 0..N_PLANT {
+        bu[r * 4..r * 4 + 4].copy_from_slice(&fu[r * 4..r * 4 + 4]);
+    }
+    if let Some(l) = controller.lti() {
+        let first = idx.iter().position(|&s| s == CTRL).unwrap_or(n);
+        for r in 0..l.order {
+            for (k, m) in l.measurements.iter().enumerate() {
+                if let Measurement::BodyAccel(j) = m {
+                    for i in 0..4 {
+                        bu[(first + r) * 4 + i] +=
+                            l.b[r * l.n_measurements() + k] * fu[(1 + 2 * j) * 4 + i];
+                    }
+                }
+            }
+        }
+    }
+    Ok(ControlPlant { ss, bu, c, d, du })
 }
 
 /// Closed-loop eigenvalues (re, im), rad/s.
@@ -286,7 +376,7 @@ fn stable_or_error(
 /// `damperx.linear.modes` (label, then detail in parentheses): "heave", "pitch", "roll",
 /// "wheel hop (fl)" (one corner dominates), "wheel hop (warp)" (the fl - fr - rl + rr pattern,
 /// which the actuators cannot reach), "wheel hop (front axle, in phase)" and the like,
-/// "reference model (heave)" (LMFC), or "actuator lag".
+/// "reference model (heave)" (LMFC), "actuator lag", or "controller" (a user's LTI states).
 ///
 /// Participation factors `p_i = |l_i r_i| / sum_k |l_k r_k|` (r, l the right and left
 /// eigenvectors) measure each state's share of the mode independently of the states' units;
@@ -327,6 +417,7 @@ pub fn mode_name(
         groups.push((share[N_PLANT + m], format!("reference model ({})", BODY[m])));
     }
     groups.push((sum(ACT..ACT + N_ACT), "actuator lag".into()));
+    groups.push((sum(CTRL..N_STATE), "controller".into()));
     let (_, top) = groups
         .into_iter()
         .max_by(|x, y| x.0.total_cmp(&y.0))

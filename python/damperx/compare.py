@@ -1,7 +1,5 @@
-"""Controllers side by side on the same roads: :func:`compare` and its :class:`Comparison`.
-
-Also the ensemble statistics behind :meth:`damperx.Batch.summary`.
-"""
+"""Controllers side by side on the same roads: :func:`compare` and its :class:`Comparison`
+(the statistics are :mod:`damperx.summary`'s). pandas is imported when a table is made."""
 
 from __future__ import annotations
 
@@ -10,11 +8,13 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import param_error
 from .seeding import master_seed
-from .units import label, metric_unit
+from .batch import batch
+from .summary import NOT_METRICS, column_stats
+from .units import current_name, label, metric_unit
 
-__all__ = ["compare", "Comparison", "DEFAULT_METRICS", "summary_table"]
+__all__ = ["compare", "Comparison", "DEFAULT_METRICS"]
 
 #: Metrics :meth:`Comparison.table` shows by default: comfort first, then road holding,
 #: packaging and actuator effort.
@@ -26,87 +26,15 @@ DEFAULT_METRICS = (
     "pitch_aw",
     "roll_aw",
     "msdv",
-    "tire_load_ratio_fl",
-    "tire_load_ratio_rl",
+    "tyre_load_ratio_fl",
+    "tyre_load_ratio_rl",
     "travel_rms_fl",
     "travel_rms_rl",
     "force_peak",
     "power_mean",
 )
 
-# Columns of batch.metrics that are not statistics of a road (labels, flags, band index).
-_NOT_METRICS = {"comfort", "comfort_level", "diverged", "divergence"}
 
-
-def _error(name: str, msg: str) -> ParameterError:
-    err = ParameterError(msg)
-    err.parameter = name
-    return err
-
-
-def _t975(dof: np.ndarray) -> np.ndarray:
-    """Two-sided 95 % critical value: Student's t with ``dof`` degrees of freedom (scipy), or
-    the normal 1.96 when scipy is not installed. NaN where ``dof < 1``."""
-    dof = np.asarray(dof, dtype=np.float64)
-    try:
-        from scipy import stats
-    except ImportError:  # pragma: no cover - scipy is a test dependency
-        crit = np.full(dof.shape, 1.959963984540054)
-    else:
-        crit = stats.t.ppf(0.975, np.maximum(dof, 1.0))
-    return np.where(dof >= 1, crit, np.nan)
-
-
-def _stats(values: np.ndarray) -> dict[str, np.ndarray]:
-    """Column statistics of a 2-D array (rows = roads), NaNs ignored per column."""
-    v = np.asarray(values, dtype=np.float64)
-    finite = np.isfinite(v)
-    n = finite.sum(axis=0)
-    out: dict[str, np.ndarray] = {}
-    with np.errstate(invalid="ignore", divide="ignore"):
-        masked = np.where(finite, v, 0.0)
-        mean = np.where(n > 0, masked.sum(axis=0) / np.maximum(n, 1), np.nan)
-        dev = np.where(finite, v - mean, 0.0)
-        std = np.where(n > 1, np.sqrt((dev * dev).sum(axis=0) / np.maximum(n - 1, 1)), np.nan)
-        half = _t975(n - 1) * std / np.sqrt(np.maximum(n, 1))
-    pct = {}
-    for q, name in ((5, "p5"), (50, "p50"), (95, "p95")):
-        col = np.full(v.shape[1], np.nan)
-        for j in range(v.shape[1]):
-            if n[j] > 0:
-                col[j] = np.percentile(v[finite[:, j], j], q)
-        pct[name] = col
-    out["mean"] = mean
-    out["std"] = std
-    out.update(pct)
-    out["ci95_low"] = mean - half
-    out["ci95_high"] = mean + half
-    out["n"] = n
-    return out
-
-
-def summary_table(frame: Any) -> Any:
-    """Ensemble statistics of every numeric metric column of a ``batch.metrics`` frame.
-
-    Diverged rows are dropped; within a column, non-finite values are ignored (and not
-    counted in ``n``). See :meth:`damperx.Batch.summary`.
-    """
-    import pandas as pd
-
-    df = frame
-    if "diverged" in df.columns:
-        df = df[~df["diverged"].astype(bool)]
-    cols = [
-        c
-        for c in df.columns
-        if c not in _NOT_METRICS
-        and pd.api.types.is_numeric_dtype(df[c])
-        and not pd.api.types.is_bool_dtype(df[c])
-    ]
-    st = _stats(df[cols].to_numpy(dtype=np.float64).reshape(len(df), len(cols)))
-    out = pd.DataFrame(st, index=pd.Index(cols, name="metric"))
-    out["n"] = out["n"].astype(int)
-    return label(out, cols)  # rows are metrics: attrs["units"] is metric -> unit
 
 
 class Comparison:
@@ -129,14 +57,15 @@ class Comparison:
 
     def _controller(self, param: str, name: Any) -> str:
         if name not in self.metrics:
-            raise _error(param, f"{param} = {name!r} is invalid: expected one of {self.names}")
+            raise param_error(param, f"{param} = {name!r} is invalid: expected one of {self.names}")
         return name
 
     def _metric(self, param: str, metric: Any) -> str:
+        metric = current_name(metric, stacklevel=4)
         cols = self.metrics[self.names[0]].columns
-        ok = isinstance(metric, str) and metric in cols and metric not in _NOT_METRICS
+        ok = isinstance(metric, str) and metric in cols and metric not in NOT_METRICS
         if not ok:
-            raise _error(
+            raise param_error(
                 param,
                 f"{param} = {metric!r} is invalid: expected a numeric column of batch.metrics",
             )
@@ -174,7 +103,7 @@ class Comparison:
         import pandas as pd
 
         if len(self.names) < 2 and (base is None or other is None):
-            raise _error("other", "other: a paired comparison needs two controllers")
+            raise param_error("other", "other: a paired comparison needs two controllers")
         base = self._controller("base", self.names[0] if base is None else base)
         other = self._controller("other", self.names[1] if other is None else other)
         metric = self._metric("metric", metric)
@@ -236,7 +165,7 @@ class Comparison:
             for name in self.names:
                 b = self.metrics[name][m].to_numpy(dtype=np.float64)[ok]
                 with np.errstate(divide="ignore", invalid="ignore"):
-                    d = _stats((b - a)[:, None])
+                    d = column_stats((b - a)[:, None])
                     ratio = float(np.mean(b / a)) if n else np.nan
                 mean = float(np.mean(b)) if n else np.nan
                 rows.append(
@@ -298,16 +227,17 @@ def compare(
         ``controllers`` not a non-empty mapping with string keys; anything
         :func:`damperx.batch` refuses.
     """
-    from .batch import batch
-
     if not isinstance(controllers, Mapping) or len(controllers) == 0:
-        raise _error("controllers", "controllers: needs a non-empty dict of name -> controller")
+        raise param_error(
+            "controllers",
+            "controllers: needs a non-empty dict of name -> controller",
+        )
     for k in controllers:
         if not isinstance(k, str):
-            raise _error("controllers", f"controllers: names must be strings, got {k!r}")
+            raise param_error("controllers", f"controllers: names must be strings, got {k!r}")
     for bad in ("controller", "n_roads", "seed", "car", "road"):
         if bad in batch_kwargs:
-            raise _error(bad, f"{bad}: given twice (compare sets it for every controller)")
+            raise param_error(bad, f"{bad}: given twice (compare sets it for every controller)")
     # one master seed for every controller: a Generator is drawn from once, not once each,
     # so all controllers drive the same roads
     seed = master_seed(seed)

@@ -1,4 +1,5 @@
-"""Single runs: :func:`simulate` and the :class:`Run` it returns."""
+"""Single runs: :func:`simulate` and the :class:`Run` it returns. pandas is imported when a
+table is asked for (``import damperx`` stays light)."""
 
 from __future__ import annotations
 
@@ -8,28 +9,29 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from .controllers import LMFC, PD, Controller, Passive, Reference, Skyhook, StateFeedback
-from .hardware import Actuator, SensorNoise, hardware_native
-from .errors import DivergenceError, ModelValidityWarning, ParameterError, check_real, param_error
+from .controllers import (
+    LMFC,
+    PD,
+    Controller,
+    LTIController,
+    Passive,
+    Reference,
+    Skyhook,
+    StateFeedback,
+)
+from .actuator import Actuator, SensorNoise
+from .errors import DivergenceError, ModelValidityWarning, check_real, param_error
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
+from .facts import CORNERS, DEFAULT_SEAT, STATE_NAMES
+from .labelled import attrs_of, dataset, state_units
 from .seeding import SeedLike
+from .spec import _expect, _int, batch_spec, divergence_text, hardware_spec
 from .vehicle import Vehicle
 
 __all__ = ["simulate", "Run", "STATE_NAMES", "CORNERS"]
 
-#: The 14 plant states in MODEL.md's order (m, m/s, rad, rad/s), as the engine names them.
-STATE_NAMES: tuple[str, ...] = tuple(_native.STATE_NAMES)
-CORNERS = ("fl", "fr", "rl", "rr")
 
 Road = FlatRoad | SineRoad | BumpRoad | ProfileRoad | ISO8608Road
-
-
-def _expect(name: str, value: object, kinds: tuple[type, ...]) -> None:
-    if not isinstance(value, kinds):
-        allowed = ", ".join(k.__name__ for k in kinds)
-        err = ParameterError(f"{name} must be one of {allowed}, got {type(value).__name__}")
-        err.parameter = name
-        raise err
 
 
 class Run:
@@ -52,10 +54,12 @@ class Run:
         Heave acceleration m/s^2, pitch and roll accelerations rad/s^2.
     suspension_travel : ndarray, shape (n+1, 4)
         Body-to-wheel deflection at each corner, m (positive extension).
-    tire_force : ndarray, shape (n+1, 4)
+    tyre_load : ndarray, shape (n+1, 4)
         Dynamic tyre load, N (positive compression beyond static): the force the tyre exerts,
         so on a ``tyre="unilateral"`` car never below ``-vehicle.static_wheel_load`` (the
-        wheel in the air). The total tyre force is ``static_wheel_load + tire_force``.
+        wheel in the air). The total tyre force is ``static_wheel_load + tyre_load``.
+    controller_states : ndarray, shape (n+1, order)
+        States of an :class:`~damperx.LTIController` (width 0 for the built-in controllers).
     """
 
     def __init__(self, data: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
@@ -71,7 +75,15 @@ class Run:
     road: np.ndarray
     body_accel: np.ndarray
     suspension_travel: np.ndarray
-    tire_force: np.ndarray
+    tyre_load: np.ndarray
+    controller_states: np.ndarray
+
+    @property
+    def tire_force(self) -> np.ndarray:
+        """Deprecated name of :attr:`tyre_load` (one spelling per concept, the engine's)."""
+        warnings.warn("Run.tire_force is deprecated: it is now Run.tyre_load", DeprecationWarning,
+                      stacklevel=2)  # fmt: skip
+        return self.tyre_load
 
     @property
     def heave(self) -> np.ndarray:
@@ -108,9 +120,7 @@ class Run:
             cols[f"force_{c}"] = self.forces[:, i]
             cols[f"road_{c}"] = self.road[:, i]
             cols[f"travel_{c}"] = self.suspension_travel[:, i]
-            cols[f"tire_force_{c}"] = self.tire_force[:, i]
-        from .labelled import state_units
-
+            cols[f"tyre_load_{c}"] = self.tyre_load[:, i]
         df = pd.DataFrame(cols, index=pd.Index(self.t, name="t"))
         units = dict(zip(STATE_NAMES, state_units(STATE_NAMES)))
         for j, name in enumerate(("heave", "pitch", "roll")):
@@ -118,7 +128,7 @@ class Run:
             units[f"xm_{name}"] = "m" if j == 0 else "rad"
         for c in CORNERS:
             units.update({f"force_{c}": "N", f"road_{c}": "m", f"travel_{c}": "m",
-                          f"tire_force_{c}": "N"})  # fmt: skip
+                          f"tyre_load_{c}": "N"})  # fmt: skip
         df.attrs["units"] = {k: units[k] for k in df.columns}
         return df
 
@@ -134,10 +144,8 @@ class Run:
         MissingDependencyError
             When xarray is not installed (``pip install 'damperx[xarray]'``).
         """
-        from .labelled import attrs_of, dataset
-
         arrays = {q: getattr(self, q) for q in ("states", "forces", "road", "body_accel",
-                                                 "suspension_travel", "tire_force",
+                                                 "suspension_travel", "tyre_load",
                                                  "reference_model") if hasattr(self, q)}  # fmt: skip
         keep = ("controller", "road", "speed", "duration", "dt", "seed", "actuator",
                 "sensor_noise", "warmup", "seat")  # fmt: skip
@@ -178,7 +186,7 @@ class Run:
             ``seat_aw``, ``seat_vdv``, ``seat_mtvv``, ``seat_crest_factor``, ``seat_peak``
             (m/s^2; VDV m/s^1.75), ``pitch_aw``, ``roll_aw`` (rad/s^2), ``vibration_total``
             (m/s^2), ``msdv`` (m/s^1.5), ``comfort_level`` (band index) and ``comfort`` (the
-            ISO 2631-1 Annex C label; see ``damperx.iso2631.comfort_reaction``).
+            ISO 2631-1 Annex C label; see ``damperx.comfort.comfort_reaction``).
 
         Raises
         ------
@@ -186,7 +194,7 @@ class Run:
             ``seat`` not two finite numbers; ``warmup`` negative or non-finite.
         """
         if seat is None:
-            seat = self.meta.get("seat", (0.2, 0.37))
+            seat = self.meta.get("seat", DEFAULT_SEAT)
         if warmup is None:
             warmup = self.meta.get("warmup", 0.0)
         try:
@@ -195,9 +203,7 @@ class Run:
         except (TypeError, IndexError, KeyError):
             ok = False
         if not ok:
-            err = ParameterError(f"seat = {seat!r} is invalid: expected (x, y), finite, in m")
-            err.parameter = "seat"
-            raise err
+            raise param_error("seat", f"seat = {seat!r} is invalid: expected (x, y), finite, in m")
         out = dict(
             _native.comfort_of_accels(
                 self.body_accel, float(self.meta["dt"]), pos, check_real("warmup", warmup)
@@ -244,7 +250,7 @@ def _warn_liftoff(fraction: Any, where: Any, stacklevel: int) -> None:
 def _run_liftoff(run: Run) -> Any:
     """Share of a run's samples in which each corner's total tyre force is <= 0."""
     load = np.asarray(run.meta["vehicle"].static_wheel_load)
-    return np.mean(load + run.tire_force <= 0.0, axis=0)
+    return np.mean(load + run.tyre_load <= 0.0, axis=0)
 
 
 def simulate(
@@ -322,11 +328,11 @@ def simulate(
     -----
     ModelValidityWarning
         On a ``tyre="linear"`` car whose total tyre force (static wheel load plus
-        ``tire_force``) is <= 0 at some sample: the linear tyre pulled, so the run is outside
+        ``tyre_load``) is <= 0 at some sample: the linear tyre pulled, so the run is outside
         the model's validity. The message names the worst corner's share of the run.
     """
     _expect("vehicle", vehicle, (Vehicle,))
-    _expect("controller", controller, (Passive, PD, LMFC, Skyhook, StateFeedback))
+    _expect("controller", controller, (Passive, PD, LMFC, Skyhook, StateFeedback, LTIController))
     if actuator is not None:
         _expect("actuator", actuator, (Actuator,))
     if sensor_noise is not None:
@@ -341,12 +347,14 @@ def simulate(
         return run
     if start not in (None, "stationary", "rest"):
         raise param_error(
-            "start", f"start = {start!r} is invalid: expected 'stationary', 'rest' or None"
+            "start",
+            f"start = {start!r} is invalid: expected 'stationary', 'rest' or None",
         )
     for name, value in (("seed", seed), ("road_index", road_index)):
         if not (isinstance(value, (int, np.integer)) and value == 0):
             raise param_error(
-                name, f"{name} = {value!r} is invalid: only an ISO8608Road is seeded (got {road!r})"
+                name,
+                f"{name} = {value!r} is invalid: only an ISO8608Road is seeded (got {road!r})",
             )
     if reference is not None:
         _expect("reference", reference, (Reference,))
@@ -367,7 +375,7 @@ def simulate(
         dt,
         None if reference is None else reference._to_native(),
         init,
-        hardware_native(actuator, sensor_noise, noise_seed),
+        hardware_spec(actuator, sensor_noise, noise_seed),
         "rest" if start is None else start,
     )
     meta = {
@@ -404,8 +412,6 @@ def _random_road_run(
 ) -> Run:
     """One generated road, run through the batch engine's replay (the road generator lives
     there), so it is bit-identical to that road's row of a batch."""
-    from .batch import DEFAULT_SEAT, _batch_spec, _int, divergence_text
-
     road_index = _int("road_index", road_index, 0)
 
     for name, value in (("reference", reference), ("initial_state", initial_state)):
@@ -416,7 +422,7 @@ def _random_road_run(
                 "or stationary, with no demand); use a ProfileRoad of the generated tracks "
                 "instead",
             )
-    spec, *_ = _batch_spec(vehicle, controller, road, 1, seed, speed, duration, dt,
+    spec, *_ = batch_spec(vehicle, controller, road, 1, seed, speed, duration, dt,
                            [], 1, 0.0, DEFAULT_SEAT, 1, road_index, actuator,
                            sensor_noise, noise_seed, start, 4)  # fmt: skip
     data = _native.replay(spec, 0)

@@ -11,11 +11,10 @@ from typing import Any
 from . import _native
 from .checks import NativeHandle
 from .errors import check_real, param_error
+from .facts import TYRE_MODELS
 
 __all__ = ["Vehicle", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS"]
 
-#: Tyre models ``Vehicle(tyre=...)`` accepts, as the engine names them.
-TYRE_MODELS: tuple[str, ...] = tuple(_native.TYRE_MODELS)
 #: Default bump-stop stiffness, N/m: ten times the paper's rear spring, far stiffer than the
 #: spring but softer than the tyre (see ``Vehicle``).
 DEFAULT_BUMP_STOP_STIFFNESS: float = float(_native.DEFAULT_BUMP_STOP_STIFFNESS)
@@ -111,7 +110,7 @@ class Vehicle(NativeHandle):
     def static_wheel_load(self) -> tuple[float, float, float, float]:
         """Load each tyre carries at rest (fl, fr, rl, rr), N: the body's share from the moment
         balance about the CG plus the wheel's own weight, at the engine's g = 9.80665 m/s^2.
-        The total tyre force is this plus the dynamic ``tire_force``."""
+        The total tyre force is this plus the dynamic ``tyre_load``."""
         return tuple(self._to_native().static_wheel_load())  # type: ignore[return-value]
 
     def _build_native(self) -> Any:

@@ -24,6 +24,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<specs::controller::NativeController>()?;
     m.add_class::<specs::road::NativeRoad>()?;
     m.add_function(wrap_pyfunction!(specs::road::road_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(specs::road::coherency, m)?)?;
     m.add_function(wrap_pyfunction!(specs::hardware::check_actuator, m)?)?;
     m.add_function(wrap_pyfunction!(specs::hardware::check_sensor_noise, m)?)?;
     m.add_function(wrap_pyfunction!(specs::reference::check_reference, m)?)?;
@@ -35,6 +36,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::state_space, m)?)?;
     m.add_function(wrap_pyfunction!(linear::eigenvalues, m)?)?;
     m.add_function(wrap_pyfunction!(linear::force_input, m)?)?;
+    m.add_function(wrap_pyfunction!(linear::control_plant, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::comfort_labels, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::metric_units, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::comfort_reaction, m)?)?;
