@@ -7,10 +7,11 @@
 //! width or chunking, and `replay(i)` reproduces row i exactly.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use rayon::prelude::*;
 
-use crate::actuator::Hardware;
+use crate::actuator::{Actuator, Hardware};
 use crate::controller::Controller;
 use crate::dynamics::{Coeffs, N_STATE};
 use crate::error::{check_non_negative, check_positive, Error, Result};
@@ -172,6 +173,60 @@ struct Scratch {
     response: Option<((Vehicle, Controller), Result<StationaryResponse>)>,
 }
 
+/// Remembers the last few results of `f(key)` in `cache` (most recent first): the set-up that
+/// depends only on (car, controller, actuator[, dt]) — eigenvalue checks, the modal model of
+/// the stationary start — is then paid once per pair, not again by every call of an
+/// optimisation loop or every thread of a batch. The values are those `f` returns, so results
+/// are unchanged.
+fn memo<K: PartialEq, V: Clone>(cache: &Mutex<Vec<(K, V)>>, key: K, f: impl FnOnce() -> V) -> V {
+    const KEEP: usize = 32;
+    if let Some(v) = {
+        let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
+        c.iter().position(|(k, _)| *k == key).map(|i| {
+            let hit = c.remove(i);
+            let v = hit.1.clone();
+            c.insert(0, hit);
+            v
+        })
+    } {
+        return v;
+    }
+    let v = f();
+    let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
+    c.insert(0, (key, v.clone()));
+    c.truncate(KEEP);
+    v
+}
+
+type PairKey = (Vehicle, Controller, Actuator);
+
+/// [`StationaryResponse::new`], remembered per (vehicle, controller, actuator).
+fn stationary_response(v: &Vehicle, c: &Controller, a: &Actuator) -> Result<StationaryResponse> {
+    static CACHE: Mutex<Vec<(PairKey, Result<StationaryResponse>)>> = Mutex::new(Vec::new());
+    memo(&CACHE, (*v, c.clone(), *a), || {
+        StationaryResponse::new(v, c, a)
+    })
+}
+
+/// The step checks of a pair at `dt` (and, for a stationary start, that it has one),
+/// remembered.
+fn pair_checks(v: &Vehicle, c: &Controller, a: &Actuator, dt: f64, stationary: bool) -> Result<()> {
+    type Checks = Vec<((PairKey, u64, bool), Result<()>)>;
+    static CACHE: Mutex<Checks> = Mutex::new(Vec::new());
+    memo(
+        &CACHE,
+        ((*v, c.clone(), *a), dt.to_bits(), stationary),
+        || {
+            c.validate()?;
+            check_step(v, c, a, dt)?;
+            if stationary {
+                stationary_response(v, c, a)?;
+            }
+            check_bump_stop_step(v, c, a, dt)
+        },
+    )
+}
+
 impl Scratch {
     /// The stationary-response model of a pair, or why it has none (not asymptotically
     /// stable), cached for the next lane of the same pair.
@@ -183,7 +238,7 @@ impl Scratch {
     ) -> &Result<StationaryResponse> {
         let hit = matches!(&self.response, Some(((v, c), _)) if v == vehicle && c == controller);
         if !hit {
-            let r = StationaryResponse::new(vehicle, controller, &hardware.actuator);
+            let r = stationary_response(vehicle, controller, &hardware.actuator);
             self.response = Some(((*vehicle, controller.clone()), r));
         }
         &self.response.as_ref().expect("just set").1
@@ -215,6 +270,7 @@ struct Recorder {
 }
 
 impl<T: Real> Observer<T> for Recorder {
+    #[inline(always)]
     fn observe(&mut self, s: &Sample<'_, T>) {
         let Sample {
             k,
@@ -258,6 +314,22 @@ impl<T, A: Observer<T>, B: Observer<T>> Observer<T> for Both<'_, A, B> {
     fn observe(&mut self, s: &Sample<'_, T>) {
         self.0.observe(s);
         self.1.observe(s);
+    }
+}
+
+/// One lane group's march as a [`crate::simd::Task`], so it runs on the lane type's
+/// instruction set.
+struct March<'a, 'r, T, O>(
+    &'a LaneRun<'r, T, LaneRoad<'r>>,
+    &'a mut O,
+    Option<&'a AtomicBool>,
+);
+
+impl<T: Real, O: Observer<T>> crate::simd::Task for March<'_, '_, T, O> {
+    type Output = Result<Vec<Option<Divergence>>>;
+    #[inline(always)]
+    fn run(self) -> Self::Output {
+        self.0.run(self.1, self.2)
     }
 }
 
@@ -314,12 +386,8 @@ impl Batch {
         for i in 0..self.vehicles.len().max(self.controllers.len()) {
             let pair = (pick(&self.vehicles, i), pick(&self.controllers, i));
             if last != Some(pair) {
-                pair.1.validate()?;
-                check_step(pair.0, pair.1, &self.hardware.actuator, self.dt)?;
-                if self.start == Start::Stationary {
-                    StationaryResponse::new(pair.0, pair.1, &self.hardware.actuator)?;
-                }
-                check_bump_stop_step(pair.0, pair.1, &self.hardware.actuator, self.dt)?;
+                let stationary = self.start == Start::Stationary;
+                pair_checks(pair.0, pair.1, &self.hardware.actuator, self.dt, stationary)?;
                 last = Some(pair);
             }
         }
@@ -386,7 +454,7 @@ impl Batch {
     /// never depends on the other runs of its batch).
     pub fn start_of(&self, vehicle: &Vehicle, controller: &Controller) -> Start {
         self.start_given(|| {
-            StationaryResponse::new(vehicle, controller, &self.hardware.actuator).is_ok()
+            stationary_response(vehicle, controller, &self.hardware.actuator).is_ok()
         })
     }
 
@@ -536,6 +604,12 @@ impl Batch {
                 .resize_with(T::LANES, TwoTrackProfile::default);
             let dx = gen.dx();
             for (l, &road) in lanes.iter().enumerate() {
+                if l >= ids.len() {
+                    // A padding lane repeats the group's last road: its lane reads that road's
+                    // grid (below) and start, not a second copy generated again.
+                    x0[l] = x0[ids.len() - 1];
+                    continue;
+                }
                 let (v, c) = (pick(&self.vehicles, road), pick(&self.controllers, road));
                 let start = self.start_given(|| scratch.response(v, c, &self.hardware).is_ok());
                 let mut lines = std::mem::take(&mut scratch.lines);
@@ -575,7 +649,7 @@ impl Batch {
             .iter()
             .enumerate()
             .map(|(l, _)| match &self.road {
-                BatchRoad::Iso8608(_) => LaneRoad::Grid(&scratch.profiles[l]),
+                BatchRoad::Iso8608(_) => LaneRoad::Grid(&scratch.profiles[l.min(ids.len() - 1)]),
                 BatchRoad::Fixed(r) => LaneRoad::Fixed(r),
             })
             .collect();
@@ -624,11 +698,12 @@ impl Batch {
             seat: self.seat,
             out: vec![Vec::new(); T::LANES],
         };
+        // The march runs where T's instruction set is enabled (crate::simd).
         let diverged = match (traces, self.record.is_empty()) {
-            (Some(tr), _) => run.run(&mut Both(&mut metrics, tr), cancel)?,
-            (None, true) => run.run(&mut metrics, cancel)?,
-            (None, false) => run.run(&mut Both(&mut metrics, &mut rec), cancel)?,
-        };
+            (Some(tr), _) => T::enter(March(&run, &mut Both(&mut metrics, tr), cancel)),
+            (None, true) => T::enter(March(&run, &mut metrics, cancel)),
+            (None, false) => T::enter(March(&run, &mut Both(&mut metrics, &mut rec), cancel)),
+        }?;
         let rows = metrics.finish();
         Ok(rows
             .into_iter()
@@ -661,6 +736,13 @@ impl Batch {
             .chunks(T::LANES)
             .map(|c| c.to_vec())
             .collect();
+        if groups.len() == 1 {
+            // One lane group: run it on this thread, without waking (or waiting for) the pool.
+            let mut scratch = self.scratch()?;
+            let r = self.run_group::<T>(&groups[0], &mut scratch, Some(cancel), None)?;
+            progress.fetch_add(groups[0].len(), Ordering::Relaxed);
+            return Ok(r);
+        }
         let per_group: Vec<Result<Vec<RoadResult>>> = groups
             .par_iter()
             .map_init(
@@ -687,10 +769,25 @@ impl Batch {
     /// setting `cancel` stops it within one lane group's 256 steps.
     pub fn run(&self, progress: &AtomicUsize, cancel: &AtomicBool) -> Result<BatchOutput> {
         self.validate()?;
-        let rows = match self.lanes {
-            1 => self.run_lanes::<f64>(progress, cancel)?,
-            2 => self.run_lanes::<f64x2>(progress, cancel)?,
-            4 => self.run_lanes::<f64x4>(progress, cancel)?,
+        // The lane type of (lanes, SIMD path): results are the same bits on every path.
+        use crate::simd::Simd;
+        #[cfg(target_arch = "x86_64")]
+        use crate::simd::{Avx2x4, Avx2x8, Avx512x8};
+        let simd = crate::simd::active()?;
+        // A batch of fewer roads than a lane group runs on the narrowest lanes that hold
+        // them, so a one-road call does not march seven padding copies (the same bits: the
+        // lane width never changes a road's result).
+        let lanes = self.lanes.min(self.n_roads.next_power_of_two());
+        let rows = match (lanes, simd) {
+            (1, _) => self.run_lanes::<f64>(progress, cancel)?,
+            (2, _) => self.run_lanes::<f64x2>(progress, cancel)?,
+            #[cfg(target_arch = "x86_64")]
+            (4, Simd::Avx2 | Simd::Avx512) => self.run_lanes::<Avx2x4>(progress, cancel)?,
+            (4, _) => self.run_lanes::<f64x4>(progress, cancel)?,
+            #[cfg(target_arch = "x86_64")]
+            (_, Simd::Avx512) => self.run_lanes::<Avx512x8>(progress, cancel)?,
+            #[cfg(target_arch = "x86_64")]
+            (_, Simd::Avx2) => self.run_lanes::<Avx2x8>(progress, cancel)?,
             _ => self.run_lanes::<f64x8>(progress, cancel)?,
         };
         let n = self.n_steps()?;
@@ -743,13 +840,34 @@ pub fn run_on_threads(
     match threads {
         None => batch.run(progress, cancel),
         Some(0) => Err(Error::invalid("threads", 0, "None or an integer >= 1")),
+        // One lane group runs on the calling thread whatever the pool (see run_lanes).
+        Some(_) if batch.n_roads <= batch.lanes => batch.run(progress, cancel),
         Some(n) => {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| {
-                    Error::invalid("threads", n, format!("a pool rayon can build ({e})"))
-                })?;
+            // One pool per thread count for the process: building one costs a thread spawn
+            // per worker, which a small batch would pay on every call.
+            type Pools = Vec<(usize, std::sync::Arc<rayon::ThreadPool>)>;
+            static POOLS: Mutex<Pools> = Mutex::new(Vec::new());
+            let pool = {
+                let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+                match pools.iter().find(|(k, _)| *k == n) {
+                    Some((_, p)) => p.clone(),
+                    None => {
+                        let p = rayon::ThreadPoolBuilder::new()
+                            .num_threads(n)
+                            .build()
+                            .map_err(|e| {
+                                Error::invalid(
+                                    "threads",
+                                    n,
+                                    format!("a pool rayon can build ({e})"),
+                                )
+                            })?;
+                        let p = std::sync::Arc::new(p);
+                        pools.push((n, p.clone()));
+                        p
+                    }
+                }
+            };
             pool.install(|| batch.run(progress, cancel))
         }
     }

@@ -24,14 +24,44 @@ pub fn rk4_step<T: Real, const S: usize>(
     out
 }
 
+/// A derivative for [`rk4_step_with`]: `eval(x, end, k)` writes f(x) at t + h/2
+/// (`end = false`) or t + h (`end = true`) into `k`.
+///
+/// A trait rather than a closure so the hot path can implement it with `#[inline(always)]`:
+/// a closure cannot carry that attribute, and one left out of line would be compiled without
+/// the instruction set [`Real::enter`] enables (see [`crate::simd`]).
+pub trait Derivative<T, const S: usize> {
+    fn eval(&mut self, x: &[T; S], end: bool, k: &mut [T; S]);
+}
+
+struct FnDerivative<F>(F);
+
+impl<T, const S: usize, F: FnMut(&[T; S], bool, &mut [T; S])> Derivative<T, S> for FnDerivative<F> {
+    #[inline(always)]
+    fn eval(&mut self, x: &[T; S], end: bool, k: &mut [T; S]) {
+        (self.0)(x, end, k)
+    }
+}
+
 /// [`rk4_step`] updating `x` in place, the derivative written into a buffer by
-/// `f(x, end, k)` (the hot path: no array moves).
+/// `f(x, end, k)` (no array moves).
 #[inline(always)]
 pub fn rk4_step_in_place<T: Real, const S: usize>(
     x: &mut [T; S],
     k1: &[T; S],
     h: f64,
-    mut f: impl FnMut(&[T; S], bool, &mut [T; S]),
+    f: impl FnMut(&[T; S], bool, &mut [T; S]),
+) {
+    rk4_step_with(x, k1, h, &mut FnDerivative(f))
+}
+
+/// [`rk4_step_in_place`] with the derivative given as a [`Derivative`] (the hot path).
+#[inline(always)]
+pub fn rk4_step_with<T: Real, const S: usize>(
+    x: &mut [T; S],
+    k1: &[T; S],
+    h: f64,
+    f: &mut impl Derivative<T, S>,
 ) {
     let hh = T::splat(0.5 * h);
     let hf = T::splat(h);
@@ -44,17 +74,17 @@ pub fn rk4_step_in_place<T: Real, const S: usize>(
     for i in 0..S {
         xs[i] = x[i] + hh * k1[i];
     }
-    f(&xs, false, &mut k);
+    f.eval(&xs, false, &mut k);
     for i in 0..S {
         acc[i] = k[i];
         xs[i] = x[i] + hh * k[i];
     }
-    f(&xs, false, &mut k);
+    f.eval(&xs, false, &mut k);
     for i in 0..S {
         acc[i] = acc[i] + k[i];
         xs[i] = x[i] + hf * k[i];
     }
-    f(&xs, true, &mut k);
+    f.eval(&xs, true, &mut k);
     for i in 0..S {
         x[i] = x[i] + h6 * (k1[i] + two * acc[i] + k[i]);
     }
@@ -70,7 +100,7 @@ pub fn rk4_prefix_in_place<T: Real, const S: usize>(
     h: f64,
     len: usize,
     buf: &mut [[T; S]; 3],
-    mut f: impl FnMut(&[T; S], bool, &mut [T; S]),
+    f: &mut impl Derivative<T, S>,
 ) {
     let hh = T::splat(0.5 * h);
     let hf = T::splat(h);
@@ -80,17 +110,17 @@ pub fn rk4_prefix_in_place<T: Real, const S: usize>(
     for i in 0..len {
         xs[i] = x[i] + hh * k1[i];
     }
-    f(xs, false, k);
+    f.eval(xs, false, k);
     for i in 0..len {
         acc[i] = k[i];
         xs[i] = x[i] + hh * k[i];
     }
-    f(xs, false, k);
+    f.eval(xs, false, k);
     for i in 0..len {
         acc[i] = acc[i] + k[i];
         xs[i] = x[i] + hf * k[i];
     }
-    f(xs, true, k);
+    f.eval(xs, true, k);
     for i in 0..len {
         x[i] = x[i] + h6 * (k1[i] + two * acc[i] + k[i]);
     }
@@ -161,6 +191,22 @@ impl NoiseSpec {
     }
 }
 
+/// The closed loop's derivative at the middle and end stages of one step.
+struct Stages<'a, T> {
+    coeffs: &'a Coeffs<T>,
+    mid: &'a Inputs<T>,
+    end: &'a Inputs<T>,
+    forces: [T; 4],
+}
+
+impl<T: Real> Derivative<T, N_STATE> for Stages<'_, T> {
+    #[inline(always)]
+    fn eval(&mut self, x: &[T; N_STATE], end: bool, k: &mut [T; N_STATE]) {
+        let w = if end { self.end } else { self.mid };
+        self.coeffs.eval_into(x, w, k, &mut self.forces)
+    }
+}
+
 /// Everything one lane run needs. Slices hold one entry per lane.
 pub struct LaneRun<'a, T, R: ?Sized> {
     pub coeffs: Coeffs<T>,
@@ -208,6 +254,9 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
 
     /// Marches n steps, calling `obs` at every sample. Returns, per lane, where it diverged (if
     /// it did); stops early once every lane has diverged. `cancel` is polled every 256 steps.
+    /// Always inlined, so that inside [`Real::enter`] the whole march is compiled for the
+    /// lane type's instruction set.
+    #[inline(always)]
     pub fn run<O: Observer<T>>(
         &self,
         obs: &mut O,
@@ -226,9 +275,11 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
             .as_ref()
             .map(|n| NoiseProcess::new(n.bandwidth, dt));
         let mut z = [[[0.0; 2]; 6]; 8];
-        let mut advance = |first: bool| -> [T; 6] {
+        // Scalar per lane; made lanes by `noise_lanes` outside the closure, which (left out of
+        // line) would not run on the lane type's instruction set (see crate::simd).
+        let mut advance = |first: bool| -> [[f64; 6]; 8] {
             let (Some(spec), Some(g), Some(np)) = (&self.noise, rngs.as_mut(), &process) else {
-                return [T::splat(0.0); 6];
+                return [[0.0; 6]; 8];
             };
             let mut v = [[0.0; 6]; 8];
             for (l, lane) in g.iter_mut().enumerate() {
@@ -243,11 +294,11 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                     v[l][j] = spec.std[j] * z[l][j][0];
                 }
             }
-            std::array::from_fn(|j| T::from_fn(|l| v[l][j]))
+            v
         };
         // The noise at the sample that starts the current step, and at the one that ends it.
-        let mut noise = advance(true);
-        let mut next = advance(false);
+        let mut noise: [T; 6] = noise_lanes(&advance(true));
+        let mut next: [T; 6] = noise_lanes(&advance(false));
         let half = T::splat(0.5);
         let mut w = Inputs::zero();
         self.fill_inputs(0.0, false, &mut w);
@@ -282,13 +333,16 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
             self.fill_inputs((k as f64 + 0.5) * dt, false, &mut w_mid);
             self.fill_inputs(t, true, &mut w_end);
             if self.noise.is_some() {
-                w_mid.noise = std::array::from_fn(|j| half * (noise[j] + next[j]));
+                for j in 0..6 {
+                    w_mid.noise[j] = half * (noise[j] + next[j]);
+                }
                 w_end.noise = next;
             }
-            let mut f_stage = [zero; 4];
-            let mut stage = |xs: &[T; N_STATE], end: bool, k: &mut [T; N_STATE]| {
-                let wi = if end { &w_end } else { &w_mid };
-                self.coeffs.eval_into(xs, wi, k, &mut f_stage)
+            let mut stage = Stages {
+                coeffs: &self.coeffs,
+                mid: &w_mid,
+                end: &w_end,
+                forces: [zero; 4],
             };
             // The prefix length is one of a few constants the loops unroll on.
             match n_active {
@@ -309,7 +363,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 if self.noise.is_some() {
                     noise = next;
                     w.noise = noise;
-                    next = advance(false);
+                    next = noise_lanes(&advance(false));
                 }
             } else {
                 std::mem::swap(&mut w, &mut w_end);
@@ -343,6 +397,16 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         }
         Ok(diverged)
     }
+}
+
+/// Per-lane noise values `v[lane][channel]` as one lane vector per channel.
+#[inline(always)]
+fn noise_lanes<T: Real>(v: &[[f64; 6]; 8]) -> [T; 6] {
+    let mut out = [T::splat(0.0); 6];
+    for j in 0..6 {
+        out[j] = T::from_fn(|l| v[l][j]);
+    }
+    out
 }
 
 fn divergence_of<T: Real>(x: &[T; N_STATE], lane: usize, t: f64) -> Divergence {

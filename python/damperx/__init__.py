@@ -136,3 +136,8 @@ def __getattr__(name: str) -> object:
                       stacklevel=2)  # fmt: skip
         return globals()[new]
     raise AttributeError(f"module 'damperx' has no attribute {name!r}")
+
+# The SIMD path batches run on, chosen at run time (DAMPERX_SIMD forces one; issue 12).
+from ._native import build_info
+
+__all__ += ["build_info"]
