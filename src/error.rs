@@ -90,6 +90,15 @@ impl Error {
         }
     }
 }
+/// For unit tests: the parameter an [`Error::InvalidParameter`] names (panics on any other
+/// error), so each test module asserts on names without its own copy of this match.
+#[cfg(test)]
+pub(crate) fn invalid_name(e: &Error) -> &str {
+    match e {
+        Error::InvalidParameter { name, .. } => name,
+        other => panic!("expected InvalidParameter, got {other:?}"),
+    }
+}
 
 /// `v` rounded to `digits` significant digits, in its shortest form (0.04999999999999716 with
 /// 6 digits reads 0.05), for messages.

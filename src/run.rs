@@ -275,14 +275,8 @@ pub fn simulate_from(
 mod tests {
     use super::*;
     use crate::controller::{Lmfc, Pd};
+    use crate::error::invalid_name;
     use crate::road::BumpRoad;
-
-    fn invalid_name(e: Error) -> String {
-        match e {
-            Error::InvalidParameter { name, .. } => name,
-            other => panic!("expected InvalidParameter, got {other:?}"),
-        }
-    }
 
     #[test]
     fn timing_counts_whole_steps() {
@@ -298,14 +292,14 @@ mod tests {
         );
         assert_eq!(Timing::new(20.0, 0.1, 0.1).unwrap().n_steps().unwrap(), 1);
         assert_eq!(
-            invalid_name(Timing::new(0.0, 1.0, 1e-3).unwrap_err()),
+            invalid_name(&Timing::new(0.0, 1.0, 1e-3).unwrap_err()),
             "speed"
         );
         assert_eq!(
-            invalid_name(Timing::new(1.0, f64::NAN, 1e-3).unwrap_err()),
+            invalid_name(&Timing::new(1.0, f64::NAN, 1e-3).unwrap_err()),
             "duration"
         );
-        assert_eq!(invalid_name(Timing::new(1.0, 1.0, 2.0).unwrap_err()), "dt");
+        assert_eq!(invalid_name(&Timing::new(1.0, 1.0, 2.0).unwrap_err()), "dt");
         let huge = Timing::new(1.0, 1e12, 1e-3).unwrap().n_steps().unwrap_err();
         assert!(matches!(huge, Error::TooLarge { ref parameter, .. } if parameter == "duration"));
     }
@@ -394,11 +388,11 @@ mod tests {
             &Hardware::default(),
         )
         .unwrap_err();
-        assert_eq!(invalid_name(e), "initial_state[3]");
+        assert_eq!(invalid_name(&e), "initial_state[3]");
         let bump = AnyRoad::Bump(BumpRoad::new(0.05, 0.5, 0.2, 1.0).unwrap());
         let act = Actuator::IDEAL;
         assert_eq!(
-            invalid_name(stationary_state(&car, &c, &bump, 20.0, &act).unwrap_err()),
+            invalid_name(&stationary_state(&car, &c, &bump, 20.0, &act).unwrap_err()),
             "start"
         );
         assert_eq!(

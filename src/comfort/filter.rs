@@ -344,6 +344,7 @@ impl WeightingFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::invalid_name;
     use crate::lanes::{f64x4, Real};
 
     fn rel(a: f64, b: f64) -> f64 {
@@ -368,13 +369,6 @@ mod tests {
                 }
             })
             .fold(0.0, f64::max)
-    }
-
-    fn invalid_name(e: &Error) -> &str {
-        match e {
-            Error::InvalidParameter { name, .. } => name,
-            other => panic!("expected InvalidParameter, got {other:?}"),
-        }
     }
 
     // Reference: the exact analog |H| (itself checked against ISO 2631-1 Table 3 above).

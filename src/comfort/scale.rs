@@ -80,17 +80,10 @@ pub fn comfort_band(a_v: f64) -> Result<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::error::Error;
+    use crate::error::invalid_name;
 
     fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / b.abs()
-    }
-
-    fn invalid_name(e: &Error) -> &str {
-        match e {
-            Error::InvalidParameter { name, .. } => name,
-            other => panic!("expected InvalidParameter, got {other:?}"),
-        }
     }
 
     // Reference: the band rule documented on comfort_reaction (edges 0.315, 0.63, 1.0, 1.6,

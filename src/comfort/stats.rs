@@ -270,18 +270,12 @@ pub fn metrics_of_signal(signal: &[f64], dt: f64, w: Weighting) -> Result<Comfor
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::invalid_name;
     use crate::lanes::f64x4;
     use std::f64::consts::PI;
 
     fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / b.abs()
-    }
-
-    fn invalid_name(e: &Error) -> &str {
-        match e {
-            Error::InvalidParameter { name, .. } => name,
-            other => panic!("expected InvalidParameter, got {other:?}"),
-        }
     }
 
     fn sine(amp: f64, f: f64, dt: f64, n: usize) -> Vec<f64> {

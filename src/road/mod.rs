@@ -167,13 +167,7 @@ pub fn corner_input<R: Road + ?Sized>(road: &R, speed: f64, wheelbase: f64, t: f
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn invalid_name(e: Error) -> String {
-        match e {
-            Error::InvalidParameter { name, .. } => name,
-            other => panic!("expected InvalidParameter, got {other:?}"),
-        }
-    }
+    use crate::error::invalid_name;
 
     #[test]
     fn rear_axle_sees_the_front_track_l_over_v_later() {
@@ -227,7 +221,7 @@ mod tests {
         assert!(check_resolved(&sine, 20.0, 6.25e-3).is_ok());
         let e = check_resolved(&sine, 20.0, 6.3e-3).unwrap_err();
         assert!(e.to_string().contains("6.2500e-3"), "{e}");
-        assert_eq!(invalid_name(e), "dt");
+        assert_eq!(invalid_name(&e), "dt");
         // A bump's wavelength is 2 ramp: ramp 0.25 m at 10 m/s -> dt <= 0.5 / 80.
         let bump = BumpRoad::new(0.05, 0.25, 0.0, 1.0).unwrap();
         assert!(check_resolved(&bump, 10.0, 0.5 / 80.0).is_ok());
