@@ -10,15 +10,11 @@ use damperx::{
 };
 use numpy::{PyArrayMethods, PyReadonlyArray2, ToPyArray};
 use pyo3::prelude::*;
+
+use super::Kind;
 use pyo3::types::PyDict;
 
 use crate::errors::{shape_error, RaiseEngineError};
-
-#[derive(FromPyObject)]
-#[pyo3(from_item_all)]
-struct Kind {
-    kind: String,
-}
 
 #[derive(FromPyObject)]
 #[pyo3(from_item_all)]

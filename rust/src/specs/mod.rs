@@ -10,3 +10,12 @@ pub mod hardware;
 pub mod reference;
 pub mod road;
 pub mod vehicle;
+
+use pyo3::prelude::*;
+
+/// The `kind` key every controller and road spec carries, read first to pick the spec to parse.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+pub struct Kind {
+    pub kind: String,
+}

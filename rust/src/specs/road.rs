@@ -9,13 +9,9 @@ use damperx::{
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
-use crate::errors::RaiseEngineError;
+use super::Kind;
 
-#[derive(FromPyObject)]
-#[pyo3(from_item_all)]
-struct Kind {
-    kind: String,
-}
+use crate::errors::RaiseEngineError;
 
 #[derive(FromPyObject)]
 #[pyo3(from_item_all)]
