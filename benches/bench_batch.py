@@ -19,6 +19,8 @@ Usage::
     python benches/bench_batch.py            # canonical case, 2000 roads
     python benches/bench_batch.py --quick    # CI-size variant (200 roads, short scaling)
     python benches/bench_batch.py --memory   # also the 100,000-road metrics-only peak RSS
+    python benches/bench_batch.py --memory-only --memory-roads 1000000
+                                             # the 10^6-road batch alone (progress shown)
 
 Numbers on a shared machine are noisy: run it twice.
 """
@@ -256,7 +258,7 @@ n = int(sys.argv[1])
 if n > 0:
     b = damperx.batch(damperx.Vehicle(), damperx.LMFC(), damperx.ISO8608Road(road_class="C"),
                       n_roads=n, seed=1, speed=20.0, duration=10.0, dt=1e-3, threads=None,
-                      progress=False)
+                      progress=True)
     print(len(b.metrics), int(b.metrics["diverged"].sum()))
 else:
     import pandas, tqdm  # what a batch imports anyway
@@ -271,13 +273,12 @@ def child_peak_rss(n_roads: int) -> tuple[float, float, str]:
     code = (
         "import resource, subprocess, sys\n"
         "p = subprocess.run([sys.executable, '-c', sys.argv[1], sys.argv[2]],"
-        " capture_output=True, text=True)\n"
-        "sys.stderr.write(p.stderr)\n"
+        " stdout=subprocess.PIPE, text=True)\n"
         "print(p.stdout.strip(), resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)\n"
     )
     out = subprocess.run(
         [sys.executable, "-c", code, _MEMORY_CHILD, str(n_roads)],
-        capture_output=True, text=True, check=True,
+        stdout=subprocess.PIPE, text=True, check=True,  # stderr (the progress bar) shows
     )
     wall = time.perf_counter() - t0
     rows, diverged, maxrss_kb = out.stdout.split()
@@ -299,6 +300,16 @@ def linear_fit(label: str, pts: list, unit: str) -> None:
 # --------------------------------------------------------------------------------------------
 
 
+def memory_report(n: int) -> dict:
+    """Peak RSS and wall of an n-road metrics-only canonical batch in a fresh process."""
+    base_mb, _, _ = child_peak_rss(0)
+    mb, wall, info = child_peak_rss(n)
+    print(f"\nmetrics-only batch of {n:,} roads x 10 s, all threads, fresh process: "
+          f"peak RSS {mb:.0f} MB (interpreter + damperx + pandas alone: {base_mb:.0f} MB), "
+          f"{wall:.1f} s wall ({10 * n / wall:,.0f} road-s/s), {info}")
+    return {"roads": n, "peak_mb": mb, "baseline_mb": base_mb, "wall": wall}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--roads", type=int, default=2000, help="roads in the canonical batch")
@@ -310,9 +321,16 @@ def main() -> None:
                     help="roads per numpy chunk (memory of the precomputed inputs)")
     ap.add_argument("--repeats", type=int, default=3, help="repeats of each damperx batch")
     ap.add_argument("--memory", action="store_true",
-                    help="also measure the peak RSS of a 100,000-road metrics-only batch")
+                    help="also measure the peak RSS of a metrics-only batch (--memory-roads)")
+    ap.add_argument("--memory-roads", type=int, default=100_000,
+                    help="roads of the --memory batch")
+    ap.add_argument("--memory-only", action="store_true",
+                    help="measure only the --memory batch (e.g. --memory-roads 1000000)")
     ap.add_argument("--json", default=None, help="write the numbers to this file")
     args = ap.parse_args()
+    if args.memory_only:
+        memory_report(args.memory_roads)
+        return
     n_roads = 200 if args.quick else args.roads
     peer_roads = args.peer_roads or n_roads
     repeats = 1 if args.quick else args.repeats
@@ -422,12 +440,7 @@ def main() -> None:
 
     # -- memory ------------------------------------------------------------------------------
     if args.memory:
-        base_mb, _, _ = child_peak_rss(0)
-        mb, wall, info = child_peak_rss(100_000)
-        res["memory"] = {"peak_mb": mb, "baseline_mb": base_mb, "wall": wall}
-        print(f"\nmetrics-only batch of 100,000 roads x 10 s, all threads, fresh process: "
-              f"peak RSS {mb:.0f} MB (interpreter + damperx + pandas alone: {base_mb:.0f} MB), "
-              f"{wall:.1f} s wall ({1e6 / wall:,.0f} road-s/s), {info}")
+        res["memory"] = memory_report(args.memory_roads)
 
     print(f"\nload average at the end: {os.getloadavg()[0]:.2f}")
     if args.json:

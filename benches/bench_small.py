@@ -66,6 +66,16 @@ def main() -> None:
     print(f"{args.points} points x {args.roads} roads x 1 s, one call per point (each a new "
           f"controller): {loop:.2f} s; one call of {rs} roads x 1 s: {one:.2f} s; ratio "
           f"{loop / one:.2f} (target <= 2)")
+    # The same points as a damperx.sweep (in-process): the driver packs many points' roads into
+    # each native call (per-road controllers), so its fixed costs are per chunk, not per point.
+    kps = [18.0 + 4.0 * i / args.points for i in range(args.points)]
+    t = time.perf_counter()
+    damperx.sweep({"vehicle": car, "controller": ctrl, "road": random,
+                   "run": {"duration": 1.0, "n_roads": args.roads, "seed": 0}},
+                  axes={"controller.kp": kps}, common_random_numbers=False, progress=False)
+    swept = time.perf_counter() - t
+    print(f"the same {args.points} points as one damperx.sweep: {swept:.2f} s; ratio to one "
+          f"batch call {swept / one:.2f} (target <= 2)")
 
 
 if __name__ == "__main__":

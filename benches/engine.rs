@@ -1,6 +1,6 @@
 //! Criterion benches of the single-run path: one RK4 step of the closed loop and a whole 10 s
 //! run at dt = 1 ms on the paper's sinusoidal road. `cargo bench --bench engine` for the full
-//! measurement; `cargo test --release --benches` runs each once (CI's short variant).
+//! measurement; `cargo test --profile ci --benches` runs each once (CI's short variant).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;

@@ -11,8 +11,8 @@ python3 -m pip wheel --quiet --no-deps -w "$work/wheels" .
 wheel="$(ls "$work"/wheels/damperx-*.whl)"
 python3 -m pip install --quiet --force-reinstall --no-deps "$wheel"
 python3 -m pip install --quiet "$wheel[test]"
-cargo test --release
-cargo test --release --benches
+cargo test --profile ci
+cargo test --profile ci --benches
 # The README's first command installs `pip install .`, nothing else: its sweep must run there.
 python3 -m venv "$work/clean"
 "$work/clean/bin/python" -m pip install --quiet "$wheel"

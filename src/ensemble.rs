@@ -16,7 +16,7 @@ use crate::controller::Controller;
 use crate::dynamics::{Coeffs, N_STATE};
 use crate::error::{check_non_negative, check_positive, Error, Result};
 use crate::integrator::{Divergence, LaneRun, NoiseSpec, Observer, Sample};
-use crate::lanes::{f64x2, f64x4, f64x8, Real};
+use crate::lanes::{f64x2, Real};
 use crate::linear::{check_bump_stop_step, check_step};
 use crate::metrics::{LaneMetrics, MetricSettings, G, N_METRICS};
 use crate::road::iso8608::{Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
@@ -333,8 +333,13 @@ impl<T: Real, O: Observer<T>> crate::simd::Task for March<'_, '_, T, O> {
     }
 }
 
-/// Result of one road.
-type RoadResult = ([f64; N_METRICS], Option<Divergence>, Vec<f64>);
+/// Where one lane group writes its roads' results: its rows of the batch's output, so a
+/// batch of a million roads holds each row once (no per-group vectors gathered afterwards).
+struct GroupOut<'a> {
+    metrics: &'a mut [[f64; N_METRICS]],
+    divergence: &'a mut [Option<Divergence>],
+    traces: &'a mut [Vec<f64>],
+}
 
 impl Batch {
     /// Checks everything before any work starts, naming the offending parameter.
@@ -403,9 +408,12 @@ impl Batch {
             }
         }
         let limit = crate::run::available_memory();
-        // Each row is kept three times at the peak: the engine's rows, the binding's numpy
-        // array and the caller's DataFrame; the per-road bookkeeping is a few words more.
-        let row_bytes = (3 * N_METRICS * 8 + 64) as u64;
+        // Each row is held once: the engine writes it in place, and the binding's numpy array
+        // and the caller's DataFrame take that buffer over (no copy); a road's divergence
+        // and traces slots are a few words more.
+        let row_bytes = (N_METRICS * 8
+            + std::mem::size_of::<Option<Divergence>>()
+            + std::mem::size_of::<Vec<f64>>()) as u64;
         let rows = (self.n_roads as u64).saturating_mul(row_bytes);
         if rows > limit {
             return Err(Error::TooLarge {
@@ -588,15 +596,19 @@ impl Batch {
         Ok(())
     }
 
-    /// Runs one lane group: roads `ids` (padded with repeats to the lane width).
+    /// Runs one lane group: roads `ids` (padded with repeats to the lane width), written to
+    /// `out` (one entry per road of `ids`).
     fn run_group<T: Real>(
         &self,
-        ids: &[usize],
+        ids: std::ops::Range<usize>,
         scratch: &mut Scratch,
         cancel: Option<&AtomicBool>,
         traces: Option<&mut Traces>,
-    ) -> Result<Vec<RoadResult>> {
-        let lanes: Vec<usize> = (0..T::LANES).map(|l| ids[l.min(ids.len() - 1)]).collect();
+        out: GroupOut<'_>,
+    ) -> Result<()> {
+        let lanes: Vec<usize> = (0..T::LANES)
+            .map(|l| ids.start + l.min(ids.len() - 1))
+            .collect();
         let mut x0 = [[0.0; N_STATE]; 8];
         if let Some(mut gen) = scratch.generator.take() {
             scratch
@@ -705,13 +717,12 @@ impl Batch {
             (None, false) => T::enter(March(&run, &mut Both(&mut metrics, &mut rec), cancel)),
         }?;
         let rows = metrics.finish();
-        Ok(rows
-            .into_iter()
-            .zip(diverged)
-            .zip(rec.out)
-            .take(ids.len())
-            .map(|((row, div), tr)| (row, div, tr))
-            .collect())
+        let results = rows.into_iter().zip(diverged).zip(rec.out);
+        let slots = out.metrics.iter_mut().zip(out.divergence.iter_mut());
+        for (((m, d), t), ((row, div), tr)) in slots.zip(out.traces.iter_mut()).zip(results) {
+            (*m, *d, *t) = (row, div, tr);
+        }
+        Ok(())
     }
 
     fn scratch(&self) -> Result<Scratch> {
@@ -726,43 +737,61 @@ impl Batch {
         })
     }
 
+    /// Runs every lane group of `T::LANES` roads into `out`'s preallocated rows, in
+    /// parallel on the current pool; the first failing group (in road order) is the error.
     fn run_lanes<T: Real>(
         &self,
+        out: &mut BatchOutput,
         progress: &AtomicUsize,
         cancel: &AtomicBool,
-    ) -> Result<Vec<RoadResult>> {
-        let groups: Vec<Vec<usize>> = (0..self.n_roads)
-            .collect::<Vec<_>>()
-            .chunks(T::LANES)
-            .map(|c| c.to_vec())
-            .collect();
-        if groups.len() == 1 {
+    ) -> Result<()> {
+        let l = T::LANES;
+        let groups = out
+            .metrics
+            .chunks_mut(l)
+            .zip(out.divergence.chunks_mut(l))
+            .zip(out.traces.chunks_mut(l));
+        let group_out = |((metrics, divergence), traces)| GroupOut {
+            metrics,
+            divergence,
+            traces,
+        };
+        if self.n_roads <= l {
             // One lane group: run it on this thread, without waking (or waiting for) the pool.
             let mut scratch = self.scratch()?;
-            let r = self.run_group::<T>(&groups[0], &mut scratch, Some(cancel), None)?;
-            progress.fetch_add(groups[0].len(), Ordering::Relaxed);
-            return Ok(r);
+            for g in groups {
+                self.run_group::<T>(
+                    0..self.n_roads,
+                    &mut scratch,
+                    Some(cancel),
+                    None,
+                    group_out(g),
+                )?;
+            }
+            progress.fetch_add(self.n_roads, Ordering::Relaxed);
+            return Ok(());
         }
-        let per_group: Vec<Result<Vec<RoadResult>>> = groups
-            .par_iter()
+        let n = self.n_roads;
+        let per_group: Vec<Result<()>> = groups
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .enumerate()
             .map_init(
                 || self.scratch(),
-                |scratch, ids| {
+                |scratch, (g, slots)| {
                     if cancel.load(Ordering::Relaxed) {
                         return Err(Error::Cancelled);
                     }
                     let scratch = scratch.as_mut().map_err(|e| e.clone())?;
-                    let r = self.run_group::<T>(ids, scratch, Some(cancel), None);
-                    progress.fetch_add(ids.len(), Ordering::Relaxed);
+                    let ids = g * l..(g * l + l).min(n);
+                    let count = ids.len();
+                    let r = self.run_group::<T>(ids, scratch, Some(cancel), None, group_out(slots));
+                    progress.fetch_add(count, Ordering::Relaxed);
                     r
                 },
             )
             .collect();
-        let mut out = Vec::with_capacity(self.n_roads);
-        for g in per_group {
-            out.extend(g?);
-        }
-        Ok(out)
+        per_group.into_iter().collect()
     }
 
     /// Runs the whole batch on the current rayon pool. `progress` counts finished roads;
@@ -772,29 +801,21 @@ impl Batch {
         // The lane type of (lanes, SIMD path): results are the same bits on every path.
         use crate::simd::Simd;
         #[cfg(target_arch = "x86_64")]
-        use crate::simd::{Avx2x4, Avx2x8, Avx512x8};
+        use crate::simd::{Avx2x4, Avx512x8};
         let simd = crate::simd::active()?;
         // A batch of fewer roads than a lane group runs on the narrowest lanes that hold
         // them, so a one-road call does not march seven padding copies (the same bits: the
         // lane width never changes a road's result).
         let lanes = self.lanes.min(self.n_roads.next_power_of_two());
-        let rows = match (lanes, simd) {
-            (1, _) => self.run_lanes::<f64>(progress, cancel)?,
-            (2, _) => self.run_lanes::<f64x2>(progress, cancel)?,
-            #[cfg(target_arch = "x86_64")]
-            (4, Simd::Avx2 | Simd::Avx512) => self.run_lanes::<Avx2x4>(progress, cancel)?,
-            (4, _) => self.run_lanes::<f64x4>(progress, cancel)?,
-            #[cfg(target_arch = "x86_64")]
-            (_, Simd::Avx512) => self.run_lanes::<Avx512x8>(progress, cancel)?,
-            #[cfg(target_arch = "x86_64")]
-            (_, Simd::Avx2) => self.run_lanes::<Avx2x8>(progress, cancel)?,
-            _ => self.run_lanes::<f64x8>(progress, cancel)?,
-        };
+        // `lanes` is the widest vector a path may use: each path has one vector type (SSE2
+        // two doubles, AVX2 four, AVX-512 eight), because every lane type is one more full
+        // copy of the kernel to compile, and a vector of several registers (AVX2 x8, SSE2 x4
+        // or x8) measured no faster than one register (BENCHMARKS.md).
         let n = self.n_steps()?;
         let mut out = BatchOutput {
-            metrics: Vec::with_capacity(rows.len()),
-            divergence: Vec::with_capacity(rows.len()),
-            traces: Vec::with_capacity(rows.len()),
+            metrics: vec![[0.0; N_METRICS]; self.n_roads],
+            divergence: vec![None; self.n_roads],
+            traces: vec![Vec::new(); self.n_roads],
             record_width: self.record.iter().map(|q| q.width()).sum(),
             n_record: if self.record.is_empty() {
                 0
@@ -802,11 +823,19 @@ impl Batch {
                 n / self.decimate + 1
             },
         };
-        for (m, d, t) in rows {
-            out.metrics.push(m);
-            out.divergence.push(d);
-            out.traces.push(t);
-        }
+        let o = &mut out;
+        match (lanes, simd) {
+            (1, _) => self.run_lanes::<f64>(o, progress, cancel)?,
+            #[cfg(target_arch = "x86_64")]
+            (4, Simd::Avx2 | Simd::Avx512) | (8, Simd::Avx2) => {
+                self.run_lanes::<Avx2x4>(o, progress, cancel)?
+            }
+            #[cfg(target_arch = "x86_64")]
+            (8, Simd::Avx512) => self.run_lanes::<Avx512x8>(o, progress, cancel)?,
+            #[cfg(not(target_arch = "x86_64"))]
+            (4 | 8, _) => self.run_lanes::<crate::lanes::f64x4>(o, progress, cancel)?,
+            _ => self.run_lanes::<f64x2>(o, progress, cancel)?,
+        };
         Ok(out)
     }
 
@@ -824,8 +853,13 @@ impl Batch {
         let n = self.n_steps()?;
         let mut traces = Traces::with_capacity(n + 1)?;
         let mut scratch = self.scratch()?;
-        let mut rows = self.run_group::<f64>(&[i], &mut scratch, None, Some(&mut traces))?;
-        let (row, div, _) = rows.remove(0);
+        let (mut row, mut div) = ([0.0; N_METRICS], None);
+        let slots = GroupOut {
+            metrics: std::slice::from_mut(&mut row),
+            divergence: std::slice::from_mut(&mut div),
+            traces: &mut [Vec::new()],
+        };
+        self.run_group::<f64>(i..i + 1, &mut scratch, None, Some(&mut traces), slots)?;
         Ok((traces, row, div))
     }
 }

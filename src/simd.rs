@@ -3,13 +3,15 @@
 //!
 //! Three paths, chosen once per process by [`chosen`] (the widest the CPU has, or the one the
 //! environment variable `DAMPERX_SIMD=sse2|avx2|avx512` forces):
-//! - `sse2`: the x86-64 baseline; lanes are `wide`'s `f64x2/4/8` compiled for SSE2 (two
-//!   doubles per register). On other architectures this is `wide`'s portable code.
-//! - `avx2`: lanes of 4 and 8 are [`Pack`]s of 256-bit AVX registers, the kernel compiled with
+//! - `sse2`: the x86-64 baseline; lanes are `wide`'s `f64x2` compiled for SSE2 (two doubles
+//!   per register). On other architectures this is `wide`'s portable code.
+//! - `avx2`: lanes of 4 are a [`Pack`] of one 256-bit AVX register, the kernel compiled with
 //!   `avx,avx2` enabled inside [`Real::enter`].
 //! - `avx512`: lanes of 8 are one 512-bit AVX-512F register (lanes of 4 as on `avx2`).
 //!
-//! Lanes of 1 (plain `f64`) and 2 (`wide::f64x2`) are the same code on every path.
+//! Each path has one vector type of one register: a batch asking for more lanes than the path
+//! has runs on the path's widest (`lanes = 8` is four lanes on `avx2`, two on `sse2`). Lanes of
+//! 1 (plain `f64`) are the same code on every path.
 //!
 //! Bit-identity across paths: every lane operation is the same correctly rounded IEEE
 //! operation (add, sub, mul; sign flips and |x| as bit masks; selects by ordered compares), and
@@ -180,7 +182,7 @@ pub fn run_on<K: Task>(s: Simd, task: K) -> K::Output {
 }
 
 #[cfg(target_arch = "x86_64")]
-pub(crate) use x86::{Avx2x4, Avx2x8, Avx512x8};
+pub(crate) use x86::{Avx2x4, Avx512x8};
 
 /// Lanes built from AVX and AVX-512 registers.
 #[cfg(target_arch = "x86_64")]
@@ -368,7 +370,6 @@ mod x86 {
 
     /// Lanes of the `avx2` path (4 and 8 roads) and of the `avx512` path (8 roads).
     pub type Avx2x4 = Pack<__m256d, 1>;
-    pub type Avx2x8 = Pack<__m256d, 2>;
     pub type Avx512x8 = Pack<__m512d, 1>;
 
     impl<R: Reg, const K: usize> Pack<R, K> {
@@ -587,7 +588,7 @@ mod tests {
         // compares with: f64's own operators and comparisons
         if Simd::Avx2.supported() {
             same_as_scalar::<Avx2x4>();
-            same_as_scalar::<Avx2x8>();
+            same_as_scalar::<x86::Pack<std::arch::x86_64::__m256d, 2>>();
         }
         if Simd::Avx512.supported() {
             same_as_scalar::<Avx512x8>();

@@ -399,7 +399,7 @@ impl StationaryResponse {
 }
 
 /// `q_k = sum over lines of (sum_c (H_kc + i w R_kc) h_c) / (i w - lambda_k)`, the modal
-/// coordinates of the stationary state, eight modes per SIMD vector on the widest path
+/// coordinates of the stationary state, one SIMD vector of modes at a time on the active path
 /// ([`crate::simd`]). Each lane performs the very sequence of IEEE operations `num_complex`
 /// performs for `(wh + jw * wr) * h`, `num +=` and `num / (jw - lambda)` (products by the zero
 /// real part of `jw` included), so the sums are bit-identical to the complex-number loop they
@@ -426,14 +426,14 @@ impl<I: Iterator<Item = (f64, C, C)>, F: Fn(f64, C, C) -> [C; 4]> ModalSum<'_, I
             }
             #[cfg(target_arch = "x86_64")]
             Simd::Avx2 if s.supported() => {
-                crate::simd::Avx2x8::enter(ModalLanes::<crate::simd::Avx2x8, _, _>(self, []))
+                crate::simd::Avx2x4::enter(ModalLanes::<crate::simd::Avx2x4, _, _>(self, []))
             }
-            _ => crate::lanes::f64x8::enter(ModalLanes::<crate::lanes::f64x8, _, _>(self, [])),
+            _ => crate::lanes::f64x2::enter(ModalLanes::<crate::lanes::f64x2, _, _>(self, [])),
         }
     }
 }
 
-/// [`ModalSum`] on lanes `T` of 8 modes.
+/// [`ModalSum`] on lanes `T`, one mode per lane.
 struct ModalLanes<'a, T, I, F>(ModalSum<'a, I, F>, [T; 0]);
 
 impl<T, I, F> crate::simd::Task for ModalLanes<'_, T, I, F>
@@ -460,9 +460,10 @@ where
             lr: T,
             li: T,
         }
-        let chunks: Vec<Chunk<T>> = (0..n.div_ceil(8))
+        let w_lanes = T::LANES;
+        let chunks: Vec<Chunk<T>> = (0..n.div_ceil(w_lanes))
             .map(|b| {
-                let at = |j: usize| (8 * b + j < n).then_some(8 * b + j);
+                let at = |j: usize| (w_lanes * b + j < n).then_some(w_lanes * b + j);
                 let col = |f: &dyn Fn(usize) -> f64| T::from_fn(|j| at(j).map_or(0.0, f));
                 let corner = |f: &dyn Fn(usize, usize) -> f64| -> [T; 4] {
                     let mut out = [T::splat(0.0); 4];
@@ -513,7 +514,10 @@ where
             }
         }
         (0..n)
-            .map(|k| C::new(q[k / 8].0.lane(k % 8), q[k / 8].1.lane(k % 8)))
+            .map(|k| {
+                let (re, im) = q[k / w_lanes];
+                C::new(re.lane(k % w_lanes), im.lane(k % w_lanes))
+            })
             .collect()
     }
 }

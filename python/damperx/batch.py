@@ -3,6 +3,7 @@ imported when a batch runs (``import damperx`` stays light)."""
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Sequence
 from typing import Any
@@ -17,7 +18,7 @@ from .run import CORNERS, Run, _warn_liftoff
 from .seeding import SeedLike
 from .spec import DEFAULT_SEAT, RECORDABLE, _int, batch_spec, divergence_text
 from .summary import summary_table
-from .units import label
+from .units import Units, units_of
 from .vehicle import Vehicle
 
 __all__ = ["batch", "Batch", "Traces", "DEFAULT_SEAT", "RECORDABLE"]
@@ -43,24 +44,14 @@ class Batch:
     """
 
     def __init__(self, spec: dict[str, Any], out: dict[str, Any], meta: dict[str, Any]) -> None:
-        import pandas as pd
-
         self._spec = spec
         self.meta = meta
-        names = list(out["names"])
-        first = int(spec["first_road"])
-        roads = pd.RangeIndex(first, first + len(out["metrics"]), name="road")
-        df = pd.DataFrame(out["metrics"], columns=names, index=roads)
-        labels = np.array(_native.comfort_labels() + [""], dtype=object)
-        level = df["comfort_level"].to_numpy()
-        idx = np.where(np.isfinite(level), level, len(labels) - 1).astype(int)
-        df["comfort"] = labels[idx]
-        df["diverged"] = False
-        df["divergence"] = ""
-        for road, t, quantity, value in out["diverged"]:
-            df.loc[road, "diverged"] = True
-            df.loc[road, "divergence"] = f"diverged at t = {t:g} s: {quantity} = {value:g}"
-        self.metrics = label(df)
+        # The engine's rows (n_roads x n_metrics) and names; the DataFrame is built from them
+        # when first read (building it costs about a millisecond, most of a small batch).
+        self._rows: np.ndarray = out["metrics"]
+        self._names: list[str] = list(out["names"])
+        self._diverged: list[Any] = out["diverged"]
+        self._metrics: Any = None
         self.t_record: np.ndarray | None = None
         arrays: dict[str, np.ndarray] = {}
         if "traces" in out:
@@ -72,6 +63,59 @@ class Batch:
                 col += w
             self.t_record = np.arange(arr.shape[1]) * spec["dt"] * spec["decimate"]
         self.traces = Traces(arrays, self)
+
+    @property
+    def metrics(self) -> Any:
+        """One row per road (see the class docs); a ``pandas.DataFrame`` built on first use."""
+        if self._metrics is None:
+            self._metrics = self._frame()
+        return self._metrics
+
+    @metrics.setter
+    def metrics(self, frame: Any) -> None:
+        # An attribute before it was built lazily: assigning a frame (an edited copy) stays
+        # possible; summary() and replay() then read it. column() reads the engine's rows.
+        self._metrics = frame
+
+    def column(self, name: str) -> np.ndarray:
+        """The engine's metric ``name`` of every road, a read-only float64 array (a view of the
+        rows, without building :attr:`metrics`: what an optimisation loop over small batches
+        reads)."""
+        try:
+            j = self._names.index(name)
+        except ValueError:
+            raise param_error(
+                "name", f"name = {name!r} is not one of the metrics: {self._names}"
+            ) from None
+        col = self._rows[:, j]
+        col.flags.writeable = False
+        return col
+
+    def _presentation(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The ``comfort`` label, ``diverged`` flag and ``divergence`` reason of every road
+        (object, bool and object arrays), from the engine's rows."""
+        labels = np.array(_native.comfort_labels() + [""], dtype=object)
+        level = self._rows[:, self._names.index("comfort_level")]
+        comfort = labels[np.where(np.isfinite(level), level, len(labels) - 1).astype(int)]
+        diverged = np.zeros(len(self._rows), dtype=bool)
+        divergence = np.full(len(self._rows), "", dtype=object)
+        for road, t, quantity, value in self._diverged:
+            diverged[road] = True
+            divergence[road] = f"diverged at t = {t:g} s: {quantity} = {value:g}"
+        return comfort, diverged, divergence
+
+    def _frame(self) -> Any:
+        import pandas as pd
+
+        first = int(self._spec["first_road"])
+        roads = pd.RangeIndex(first, first + len(self._rows), name="road")
+        columns, units = _frame_labels(tuple(self._names))
+        # copy=False: the frame's float block is the engine's buffer itself (pandas 3 would
+        # copy by default), so a million-road batch holds its rows once.
+        df = pd.DataFrame(self._rows, columns=columns, index=roads, copy=False)
+        df["comfort"], df["diverged"], df["divergence"] = self._presentation()
+        df.attrs["units"] = units
+        return df
 
     @property
     def n_roads(self) -> int:
@@ -136,6 +180,16 @@ class Batch:
 
     def __repr__(self) -> str:
         return f"Batch({self.n_roads} roads, {self.meta.get('controller')!r})"
+
+
+@functools.lru_cache(maxsize=4)
+def _frame_labels(names: tuple[str, ...]) -> tuple[Any, Units]:
+    """The metrics frame's column index and units, made once per set of engine names (a
+    string index of 86 names and their units cost ~0.15 ms a frame otherwise)."""
+    import pandas as pd
+
+    columns = pd.Index(names)
+    return columns, Units(units_of([*names, "comfort", "diverged", "divergence"]))
 
 
 def batch(
@@ -238,20 +292,37 @@ def batch(
         decimate, warmup, seat, lanes, first_road, actuator, sensor_noise, start,
     )  # fmt: skip
     cars = car if isinstance(car, Sequence) else [car]
-    linear = np.broadcast_to([c.tyre == "linear" for c in cars], (result.n_roads,))
-    roads = [f"road {i}" for i in result.metrics.index]
-    warn_if_tyre_pulls(result.metrics, linear, roads, stacklevel=2)
+    if any(c.tyre == "linear" for c in cars):
+        linear = np.broadcast_to([c.tyre == "linear" for c in cars], (result.n_roads,))
+        cols = [f"liftoff_fraction_{c}" for c in CORNERS]
+        frac = np.stack([result.column(c) for c in cols], axis=1)[linear]
+        roads = np.arange(result.n_roads)[linear] + int(result._spec["first_road"])
+        _warn_liftoff(frac, _Named(roads, "road {}"), stacklevel=2)
     return result
 
 
-def warn_if_tyre_pulls(metrics: Any, linear: Any, where: Any, stacklevel: int) -> None:
+def warn_if_tyre_pulls(
+    metrics: Any, linear: Any, where: Any, stacklevel: int, name: str = "{}"
+) -> None:
     """Warn (``ModelValidityWarning``) if a row of ``metrics`` run on a linear tyre
-    (``linear``, one bool per row) has a positive ``liftoff_fraction_*``; ``where[i]`` names
-    row i in the message."""
+    (``linear``, one bool per row) has a positive ``liftoff_fraction_*``;
+    ``name.format(where[i])`` names row i in the message (formatted for the one row named, so
+    a million-road batch builds no million labels)."""
     linear = np.asarray(linear, dtype=bool)
     if linear.any():
         frac = metrics[[f"liftoff_fraction_{c}" for c in CORNERS]].to_numpy()[linear]
-        _warn_liftoff(frac, np.asarray(where, dtype=object)[linear], stacklevel + 1)
+        rows = np.asarray(where)[linear]
+        _warn_liftoff(frac, _Named(rows, name), stacklevel + 1)
+
+
+class _Named:
+    """``rows[i]`` formatted by ``name`` on indexing."""
+
+    def __init__(self, rows: Any, name: str) -> None:
+        self.rows, self.name = rows, name
+
+    def __getitem__(self, i: Any) -> str:
+        return self.name.format(self.rows[i])
 
 
 def _run_batch(

@@ -138,8 +138,33 @@ def units_of(columns: Iterable[Any]) -> dict[str, str]:
     return out
 
 
+class Units(dict):  # type: ignore[type-arg]
+    """A table's ``{column: unit}`` (``frame.attrs["units"]``), read-only.
+
+    pandas deep-copies ``attrs`` into every frame or column derived from a frame (each
+    ``frame[col]``); a read-only mapping can be shared instead of copied, which keeps a
+    column access of a 90-column metrics frame at microseconds rather than half a millisecond.
+    ``dict(units)`` gives a mutable copy.
+    """
+
+    def __deepcopy__(self, memo: Any) -> Units:
+        return self
+
+    def __copy__(self) -> Units:
+        return self
+
+    def __reduce__(self) -> Any:
+        return (Units, (dict(self),))
+
+    def _read_only(self, *args: Any, **kwargs: Any) -> Any:
+        raise TypeError("a table's units are read-only; dict(frame.attrs['units']) copies them")
+
+    __setitem__ = __delitem__ = __ior__ = _read_only  # type: ignore[assignment]
+    clear = pop = popitem = setdefault = update = _read_only  # type: ignore[assignment]
+
+
 def label(frame: Any, names: Iterable[Any] | None = None) -> Any:
     """Set ``frame.attrs["units"]`` to the units of its columns (or of ``names``, e.g. the
-    metrics a summary's rows hold); returns ``frame``."""
-    frame.attrs["units"] = units_of(frame.columns if names is None else names)
+    metrics a summary's rows hold), as read-only :class:`Units`; returns ``frame``."""
+    frame.attrs["units"] = Units(units_of(frame.columns if names is None else names))
     return frame

@@ -124,7 +124,9 @@ pub fn batch<'py>(
     }
     let out = result.map_err(|e| to_py_err(py, e))?;
     let n = out.metrics.len();
-    let flat: Vec<f64> = out.metrics.iter().flatten().copied().collect();
+    // The engine's rows become the numpy array's buffer as they are (no copy of a batch
+    // that may hold a million rows).
+    let flat: Vec<f64> = out.metrics.into_flattened();
     let d = PyDict::new(py);
     d.set_item(
         "metrics",

@@ -252,6 +252,31 @@ def test_divergent_road_is_flagged_and_rest_completes():
         assert_bits_equal(numeric(m)[i : i + 1], numeric(one.metrics), f"road {i} alone")
 
 
+def test_divergence_is_flagged_on_its_road_number_with_first_road():
+    # compares with: the divergent road's own row when the batch starts at road 0. With
+    # first_road = 5 the flag belongs to road label 5 + i (the frame's index), and no row is
+    # added: the frame keeps exactly n_roads rows.
+    x = np.array([0.0, 5.0, 5.5, 6.0, 99.0, 100.0, 101.0, 200.0])
+    h = np.array([0.0, 0.0, 0.05, 0.0, 0.0, 1e300, 0.0, 0.0])
+    road = damperx.ProfileRoad(x, h, 0.5 * h)
+    speeds = [20.0, 150.0, 25.0]
+    kw = dict(road=road, n_roads=3, speed=speeds, dt=5e-4)
+    at0 = run_batch(**kw).metrics
+    at5 = run_batch(first_road=5, **kw).metrics
+    assert list(at5.index) == [5, 6, 7]
+    assert list(at5["diverged"]) == list(at0["diverged"]) == [False, True, False]
+    assert at5.loc[6, "divergence"] == at0.loc[1, "divergence"] != ""
+
+
+def test_column_is_the_frame_column(base):
+    # compares with: the DataFrame built from the same rows (column() skips building it)
+    for name in ("heave_rms", "seat_aw", "liftoff_fraction_rl"):
+        assert_bits_equal(base.column(name), base.metrics[name].to_numpy(), name)
+    with pytest.raises(damperx.ParameterError) as exc:
+        base.column("comfort")  # a presentation column, not an engine metric
+    assert exc.value.parameter == "name"
+
+
 # --- 5. streamed metrics vs offline ---------------------------------------------------------------
 
 

@@ -1,12 +1,14 @@
 """What runs a chunk of a sweep, in-process or in a worker: plain dicts in (cars, controllers,
 road and hardware as the schema's sections, a profile as arrays), the metrics columns out. The
-validity warning is not given here but once by the driver, from its own thread. pandas is
-imported when a chunk runs."""
+validity warning is not given here but once by the driver, from its own thread. A chunk's
+columns come from the engine's rows as numpy arrays (no pandas)."""
 
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
+
+import numpy as np
 
 from ..batch import _run_batch
 from ..actuator import Actuator, SensorNoise
@@ -62,7 +64,7 @@ def _run_call(call: dict[str, Any], threads: int | None) -> Any:
         actuator=None if act is None else Actuator(**act),
         sensor_noise=None if noise is None else SensorNoise(**noise),
     )
-    return b.metrics
+    return b
 
 
 def run_chunk(task: dict[str, Any]) -> dict[str, Any]:
@@ -71,18 +73,20 @@ def run_chunk(task: dict[str, Any]) -> dict[str, Any]:
     Many small ``batch`` calls run on a thread pool (each single-threaded): a batch call has
     a fixed ~0.1 s latency, which the pool overlaps.
     """
-    import pandas as pd
-
     calls = task["calls"]
     threads = task.get("threads")
     if len(calls) == 1:
-        frames = [_run_call(calls[0], threads)]
+        batches = [_run_call(calls[0], threads)]
     else:
         width = min(len(calls), 32)
         with ThreadPoolExecutor(width) as pool:
-            frames = list(pool.map(lambda c: _run_call(c, 1), calls))
-    df = pd.concat(frames, ignore_index=True)
-    cols = {c: df[c].to_numpy() for c in df.columns}
-    cols["comfort"] = df["comfort"].astype(object).to_numpy()
-    cols["divergence"] = df["divergence"].astype(object).to_numpy()
-    return {"chunk": task["chunk"], "columns": cols, "names": list(df.columns)}
+            batches = list(pool.map(lambda c: _run_call(c, 1), calls))
+    # Straight from the engine's rows (no DataFrame per call: pandas copies a frame's attrs
+    # into every column taken from it, which cost more than the simulation of small chunks).
+    names = batches[0]._names
+    rows = np.concatenate([b._rows for b in batches])
+    cols = {name: rows[:, j] for j, name in enumerate(names)}
+    extra = [b._presentation() for b in batches]
+    for k, name in enumerate(("comfort", "diverged", "divergence")):
+        cols[name] = np.concatenate([e[k] for e in extra])
+    return {"chunk": task["chunk"], "columns": cols, "names": list(cols)}
