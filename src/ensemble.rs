@@ -128,7 +128,7 @@ pub struct Batch {
     pub seat: (f64, f64),
     pub record: Vec<Quantity>,
     pub decimate: usize,
-    /// Roads per SIMD lane: 1, 2, 4 or 8.
+    /// Most roads per SIMD vector: 1, 2, 4 or 8, capped at the active path's width.
     pub lanes: usize,
     /// Actuator limits and sensor noise, shared by every run (noise seeded per road).
     pub hardware: Hardware,

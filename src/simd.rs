@@ -92,9 +92,14 @@ impl Simd {
         Simd::ALL.into_iter().filter(|s| s.supported()).collect()
     }
 
-    /// Roads per lane group that run fastest on this path (measured, BENCHMARKS.md).
+    /// Roads per SIMD vector on this path: its one vector type's width (a batch asking for
+    /// more lanes runs groups of this many).
     pub fn default_lanes(self) -> usize {
-        8
+        match self {
+            Simd::Sse2 => 2,
+            Simd::Avx2 => 4,
+            Simd::Avx512 => 8,
+        }
     }
 }
 

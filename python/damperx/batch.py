@@ -252,7 +252,9 @@ def batch(
     seat : (float, float)
         Seat position ahead of and to the left of the CG, m, for the ISO 2631 comfort metrics.
     lanes : int
-        Roads per SIMD vector: 1, 2, 4 or 8. Results do not depend on it.
+        Most roads per SIMD vector: 1, 2, 4 or 8, capped at the active path's width
+        (``damperx.build_info()["lanes"]``: 8 on AVX-512, 4 on AVX2, 2 on SSE2). Results do
+        not depend on it.
     first_road : int
         Number of the first road in the seeded sequence.
     actuator : Actuator, optional

@@ -441,3 +441,22 @@ def test_bad_iso8608_road(kw, parameter):
     # n_min >= n_max may fairly be blamed on either end of the band
     allowed = {parameter} | ({"n_min", "n_max"} if parameter == "n_min" else set())
     assert e.value.parameter in allowed, (kw, e.value.parameter, str(e.value))
+
+
+def test_units_are_shared_read_only_and_serialise(base):
+    # compares with: a plain dict of the same units (equality, json, pickle), and pandas'
+    # attrs propagation (a column taken from the frame carries the very same mapping).
+    import json
+    import pickle
+
+    units = base.metrics.attrs["units"]
+    plain = dict(units)
+    assert units == plain and units["heave_rms"] == "m"
+    assert base.metrics["heave_rms"].attrs["units"] is units  # shared, not deep-copied
+    with pytest.raises(TypeError):
+        units["heave_rms"] = "mm"
+    with pytest.raises(TypeError):
+        units.update(x="1")
+    assert units == plain
+    assert json.loads(json.dumps(units)) == plain
+    assert pickle.loads(pickle.dumps(base.metrics)).attrs["units"] == plain
