@@ -1,13 +1,16 @@
-//! Criterion benches of the ensemble kernel, per road-step, at several lane widths: the bare
-//! closed-loop RK4 march over a generated ISO 8608 class C road, the same with the streamed
-//! metrics, and road generation alone. `cargo bench --bench ensemble`.
+//! Criterion benches of the ensemble kernel, per road-step, on the portable lane types (plain
+//! f64 and SSE2 f64x2): the bare closed-loop RK4 march over a generated ISO 8608 class C road,
+//! the same with the streamed metrics, and road generation alone. `cargo bench --bench
+//! ensemble`. The dispatched AVX2/AVX-512 kernel is timed through `Batch` by
+//! `examples/canonical_batch.rs` and `benches/bench_batch.py` (each further lane type here
+//! would be two more copies of the kernel to compile).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
 
 use damperx::dynamics::{Coeffs, N_STATE};
 use damperx::integrator::{LaneRun, Observer, Sample};
-use damperx::lanes::{f64x2, f64x4, f64x8, Real};
+use damperx::lanes::{f64x2, Real};
 use damperx::metrics::{LaneMetrics, MetricSettings, DEFAULT_SEAT, G};
 use damperx::road::iso8608::{
     Coherence, Iso8608, Iso8608Generator, RandomRoad, RoadClass, RoadLines, TwoTrackProfile,
@@ -90,8 +93,6 @@ fn bench_kernel(c: &mut Criterion) {
         }
         lanes!(f64, 1);
         lanes!(f64x2, 2);
-        lanes!(f64x4, 4);
-        lanes!(f64x8, 8);
         g.finish();
     }
 }

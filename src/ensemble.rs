@@ -307,14 +307,22 @@ impl<T: Real> Observer<T> for Recorder {
 }
 
 /// Several observers fed the same samples.
-struct Both<'a, A, B>(&'a mut A, &'a mut B);
+struct Both<'a, A, B: ?Sized>(&'a mut A, &'a mut B);
 
-impl<T, A: Observer<T>, B: Observer<T>> Observer<T> for Both<'_, A, B> {
+impl<T, A: Observer<T>, B: Observer<T> + ?Sized> Observer<T> for Both<'_, A, B> {
     #[inline(always)]
     fn observe(&mut self, s: &Sample<'_, T>) {
         self.0.observe(s);
         self.1.observe(s);
     }
+}
+
+/// Observes nothing: the second observer of a metrics-only march.
+struct Nothing;
+
+impl<T> Observer<T> for Nothing {
+    #[inline(always)]
+    fn observe(&mut self, _: &Sample<'_, T>) {}
 }
 
 /// One lane group's march as a [`crate::simd::Task`], so it runs on the lane type's
@@ -710,12 +718,18 @@ impl Batch {
             seat: self.seat,
             out: vec![Vec::new(); T::LANES],
         };
-        // The march runs where T's instruction set is enabled (crate::simd).
-        let diverged = match (traces, self.record.is_empty()) {
-            (Some(tr), _) => T::enter(March(&run, &mut Both(&mut metrics, tr), cancel)),
-            (None, true) => T::enter(March(&run, &mut metrics, cancel)),
-            (None, false) => T::enter(March(&run, &mut Both(&mut metrics, &mut rec), cancel)),
-        }?;
+        // One march per lane type, run where T's instruction set is enabled (crate::simd):
+        // the metrics are inlined into it, and whatever else observes (the recorded
+        // quantities, a replay's traces, nothing) is one dynamic call per step. A march per
+        // observer type was three full copies of the kernel per lane type to compile; the
+        // call costs under 1 % of a lane group's step, and only reads the sample.
+        let mut nothing = Nothing;
+        let extra: &mut dyn Observer<T> = match (traces, self.record.is_empty()) {
+            (Some(tr), _) => tr,
+            (None, true) => &mut nothing,
+            (None, false) => &mut rec,
+        };
+        let diverged = T::enter(March(&run, &mut Both(&mut metrics, extra), cancel))?;
         let rows = metrics.finish();
         let results = rows.into_iter().zip(diverged).zip(rec.out);
         let slots = out.metrics.iter_mut().zip(out.divergence.iter_mut());
