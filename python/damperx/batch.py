@@ -303,22 +303,19 @@ def batch(
     return result
 
 
-def warn_if_tyre_pulls(
-    metrics: Any, linear: Any, where: Any, stacklevel: int, name: str = "{}"
-) -> None:
+def warn_if_tyre_pulls(metrics: Any, linear: Any, where: Any, stacklevel: int) -> None:
     """Warn (``ModelValidityWarning``) if a row of ``metrics`` run on a linear tyre
-    (``linear``, one bool per row) has a positive ``liftoff_fraction_*``;
-    ``name.format(where[i])`` names row i in the message (formatted for the one row named, so
-    a million-road batch builds no million labels)."""
+    (``linear``, one bool per row) has a positive ``liftoff_fraction_*``; ``where[i]`` names
+    row i in the message."""
     linear = np.asarray(linear, dtype=bool)
     if linear.any():
         frac = metrics[[f"liftoff_fraction_{c}" for c in CORNERS]].to_numpy()[linear]
-        rows = np.asarray(where)[linear]
-        _warn_liftoff(frac, _Named(rows, name), stacklevel + 1)
+        _warn_liftoff(frac, np.asarray(where)[linear], stacklevel + 1)
 
 
 class _Named:
-    """``rows[i]`` formatted by ``name`` on indexing."""
+    """``rows[i]`` formatted by ``name`` on indexing (a batch's message names its worst road
+    without building a label for each of a million roads)."""
 
     def __init__(self, rows: Any, name: str) -> None:
         self.rows, self.name = rows, name
