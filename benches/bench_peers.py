@@ -53,6 +53,21 @@ def numba_peer():
     import numba
     from numba import njit, prange
 
+    @njit(inline="always")
+    def deriv(a, bws, y, out):
+        # out = A y + (B w)_s, summed in the order the numpy peer's products use
+        n = a.shape[0]
+        for i in range(n):
+            acc = bws[i]
+            for j in range(n):
+                acc += a[i, j] * y[j]
+            out[i] = acc
+
+    @njit(inline="always")
+    def advance(x, ch, k, out):
+        for i in range(x.shape[0]):
+            out[i] = x[i] + ch * k[i]
+
     @njit(parallel=True, fastmath=False, cache=False)
     def rk4(a, b8, w, n_steps, warm_steps, h):
         n_roads = w.shape[1]
@@ -75,32 +90,13 @@ def numba_peer():
                         for j in range(8):
                             acc += b8[i, j] * w[2 * k + s, r, j]
                         bw[s, i] = acc
-                for i in range(n):
-                    acc = bw[0, i]
-                    for j in range(n):
-                        acc += a[i, j] * x[j]
-                    k1[i] = acc
-                for i in range(n):
-                    xs[i] = x[i] + 0.5 * h * k1[i]
-                for i in range(n):
-                    acc = bw[1, i]
-                    for j in range(n):
-                        acc += a[i, j] * xs[j]
-                    k2[i] = acc
-                for i in range(n):
-                    xs[i] = x[i] + 0.5 * h * k2[i]
-                for i in range(n):
-                    acc = bw[1, i]
-                    for j in range(n):
-                        acc += a[i, j] * xs[j]
-                    k3[i] = acc
-                for i in range(n):
-                    xs[i] = x[i] + h * k3[i]
-                for i in range(n):
-                    acc = bw[2, i]
-                    for j in range(n):
-                        acc += a[i, j] * xs[j]
-                    k4[i] = acc
+                deriv(a, bw[0], x, k1)
+                advance(x, 0.5 * h, k1, xs)
+                deriv(a, bw[1], xs, k2)
+                advance(x, 0.5 * h, k2, xs)
+                deriv(a, bw[1], xs, k3)
+                advance(x, h, k3, xs)
+                deriv(a, bw[2], xs, k4)
                 for i in range(n):
                     x[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
                 if k + 1 > warm_steps:
