@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import functools
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -294,34 +294,34 @@ def batch(
         decimate, warmup, seat, lanes, first_road, actuator, sensor_noise, start,
     )  # fmt: skip
     cars = car if isinstance(car, Sequence) else [car]
-    if any(c.tyre == "linear" for c in cars):
-        linear = np.broadcast_to([c.tyre == "linear" for c in cars], (result.n_roads,))
-        cols = [f"liftoff_fraction_{c}" for c in CORNERS]
-        frac = np.stack([result.column(c) for c in cols], axis=1)[linear]
-        roads = np.arange(result.n_roads)[linear] + int(result._spec["first_road"])
-        _warn_liftoff(frac, _Named(roads, "road {}"), stacklevel=2)
+    linear = np.broadcast_to([c.tyre == "linear" for c in cars], (result.n_roads,))
+    first = int(result._spec["first_road"])
+    warn_if_tyre_pulls(result.column, linear, lambda i: f"road {first + i}", stacklevel=2)
     return result
 
 
-def warn_if_tyre_pulls(metrics: Any, linear: Any, where: Any, stacklevel: int) -> None:
-    """Warn (``ModelValidityWarning``) if a row of ``metrics`` run on a linear tyre
-    (``linear``, one bool per row) has a positive ``liftoff_fraction_*``; ``where[i]`` names
-    row i in the message."""
+def warn_if_tyre_pulls(
+    column: Callable[[str], Any], linear: Any, name: Callable[[int], str], stacklevel: int
+) -> None:
+    """Warn (``ModelValidityWarning``) if a row run on a linear tyre (``linear``, one bool per
+    row) has a positive ``liftoff_fraction_*``. ``column(metric)`` gives a metric's value per
+    row; ``name(i)`` names row i in the message, called for the one row named (a million-road
+    batch builds no million labels)."""
     linear = np.asarray(linear, dtype=bool)
     if linear.any():
-        frac = metrics[[f"liftoff_fraction_{c}" for c in CORNERS]].to_numpy()[linear]
-        _warn_liftoff(frac, np.asarray(where)[linear], stacklevel + 1)
+        rows = np.flatnonzero(linear)
+        frac = np.stack([column(f"liftoff_fraction_{c}") for c in CORNERS], axis=1)[rows]
+        _warn_liftoff(frac, _Named(rows, name), stacklevel + 1)
 
 
 class _Named:
-    """``rows[i]`` formatted by ``name`` on indexing (a batch's message names its worst road
-    without building a label for each of a million roads)."""
+    """``name(rows[i])`` on indexing: the label of the i-th row of a selection."""
 
-    def __init__(self, rows: Any, name: str) -> None:
+    def __init__(self, rows: Any, name: Callable[[int], str]) -> None:
         self.rows, self.name = rows, name
 
     def __getitem__(self, i: Any) -> str:
-        return self.name.format(self.rows[i])
+        return self.name(int(self.rows[i]))
 
 
 def _run_batch(

@@ -222,3 +222,19 @@ def test_dask_local_cluster_matches_local_run(tmp_path) -> None:
     pd.testing.assert_frame_equal(remote.rows, local.rows, check_exact=True)
     pd.testing.assert_frame_equal(remote.summary, local.summary, check_exact=True)
     assert remote.computed == remote.n_chunks == 6
+
+
+def test_tyre_warning_names_the_worst_point_and_road():
+    # compares with: the sweep's own rows, whose largest liftoff_fraction_* names the
+    # (point, road) the warning must report
+    base = {"vehicle": dx.Vehicle(), "controller": dx.LMFC(), "road": dx.ISO8608Road("C"),
+            "run": {"duration": 1.0, "n_roads": 3, "seed": 0}}  # fmt: skip
+    with pytest.warns(dx.ModelValidityWarning) as rec:
+        res = dx.sweep(base, axes={"controller.kp": [18.0, 20.0]}, progress=False)
+    frac = res.rows[[f"liftoff_fraction_{c}" for c in dx.CORNERS]].to_numpy()
+    row, corner = np.unravel_index(np.argmax(frac), frac.shape)
+    p, r = res.rows["point"].iloc[row], res.rows["road"].iloc[row]
+    msg = str(rec[0].message)
+    worst = f"liftoff_fraction_{dx.CORNERS[corner]} = {frac[row, corner]:.3g}"
+    want = f"{worst} on point {p}, road {r}"
+    assert want in msg, msg

@@ -243,8 +243,8 @@ def sweep(
             st.close()
     point, road = rows["point"].to_numpy(), rows["road"].to_numpy()
     linear = [study.objects[p][0].tyre == "linear" for p in point]
-    where = [f"point {p}, road {r}" for p, r in zip(point, road)]
-    warn_if_tyre_pulls(rows, linear, where, stacklevel=2)
+    warn_if_tyre_pulls(lambda c: rows[c].to_numpy(), linear,
+                       lambda i: f"point {point[i]}, road {road[i]}", stacklevel=2)  # fmt: skip
     return SweepResult(rows, summary, None if st is None else st.path, len(todo), len(tasks))
 
 
