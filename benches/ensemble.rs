@@ -54,6 +54,7 @@ fn march<T: Real>(roads: &[TwoTrackProfile], metrics: bool) {
     let run = LaneRun {
         coeffs,
         roads: &refs,
+        grid: None,
         speed: &speed,
         wheelbase: &wb,
         reference: None,

@@ -20,7 +20,7 @@ use crate::lanes::{f64x2, Real};
 use crate::linear::{check_bump_stop_step, check_step};
 use crate::metrics::{LaneMetrics, MetricSettings, G, N_METRICS};
 use crate::road::iso8608::{Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
-use crate::road::{AnyRoad, LaneRoad};
+use crate::road::{AnyRoad, LaneGrid, LaneRoad};
 use crate::run::Traces;
 use crate::stationary::{slowest_mode, SlowestMode, Start, StationaryResponse};
 use crate::vehicle::{Vehicle, N_PLANT};
@@ -170,6 +170,8 @@ struct Scratch {
     generator: Option<Iso8608Generator>,
     lines: RoadLines,
     profiles: Vec<TwoTrackProfile>,
+    /// The group's profiles interleaved, when they share their grid.
+    grid: LaneGrid,
     response: Option<((Vehicle, Controller), Result<StationaryResponse>)>,
 }
 
@@ -679,6 +681,17 @@ impl Batch {
             .iter()
             .map(|&i| pick(&self.vehicles, i).wheelbase())
             .collect();
+        // One grid index for every lane when they drive the same points the same way.
+        let shared = |v: &[f64]| v.iter().all(|x| x.to_bits() == v[0].to_bits());
+        let grid = match &self.road {
+            BatchRoad::Iso8608(_) if shared(&speed) && shared(&wheelbase) => {
+                let grids: Vec<&TwoTrackProfile> = (0..T::LANES)
+                    .map(|l| &scratch.profiles[l.min(ids.len() - 1)])
+                    .collect();
+                scratch.grid.fill(&grids).then_some(&scratch.grid)
+            }
+            _ => None,
+        };
         let loads: Vec<[f64; 4]> = lanes
             .iter()
             .map(|&i| pick(&self.vehicles, i).static_wheel_load(G))
@@ -697,6 +710,7 @@ impl Batch {
         let run = LaneRun {
             coeffs,
             roads: &road_refs,
+            grid,
             speed: &speed,
             wheelbase: &wheelbase,
             reference: None,
@@ -747,6 +761,7 @@ impl Batch {
             },
             lines: RoadLines::default(),
             profiles: Vec::new(),
+            grid: LaneGrid::default(),
             response: None,
         })
     }

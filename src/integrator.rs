@@ -7,7 +7,7 @@ use crate::actuator::NoiseProcess;
 use crate::controller::Reference;
 use crate::dynamics::{Coeffs, Inputs, CTRL, N_BOUNDED, N_STATE};
 use crate::lanes::Real;
-use crate::road::{corner_input, Road};
+use crate::road::{corner_input, LaneGrid, Road};
 use crate::vehicle::STATE_NAMES;
 
 /// One RK4 step from `x` with step `h`, given `k1 = f(x, t)`. `f(x, end)` evaluates the
@@ -211,6 +211,9 @@ impl<T: Real> Derivative<T, N_STATE> for Stages<'_, T> {
 pub struct LaneRun<'a, T, R: ?Sized> {
     pub coeffs: Coeffs<T>,
     pub roads: &'a [&'a R],
+    /// The same roads interleaved, when they share their grid and the lanes their speed and
+    /// wheelbase ([`LaneGrid`]): read instead of `roads`, to the same bits.
+    pub grid: Option<&'a LaneGrid>,
     pub speed: &'a [f64],
     pub wheelbase: &'a [f64],
     pub reference: Option<&'a Reference>,
@@ -226,6 +229,32 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
     /// continuous. In place, because a lane's inputs are a kilobyte at eight lanes.
     #[inline(always)]
     fn fill_inputs(&self, t: f64, before: bool, w: &mut Inputs<T>) {
+        if let Some(g) = self.grid {
+            // corner_input's arithmetic on every lane at once (speed and wheelbase shared).
+            let (v, xf) = (self.speed[0], self.speed[0] * t);
+            let speed = T::splat(v);
+            for (axle, x) in [xf, xf - self.wheelbase[0]].into_iter().enumerate() {
+                let [l, r, dl, dr] = g.sample::<T>(x);
+                (w.zr[2 * axle], w.zr[2 * axle + 1]) = (l, r);
+                (w.dzr[2 * axle], w.dzr[2 * axle + 1]) = (speed * dl, speed * dr);
+            }
+        } else {
+            self.fill_road(t, w);
+        }
+        if let Some(rf) = self.reference {
+            let (r, dr) = if before {
+                rf.eval_before(t)
+            } else {
+                rf.eval(t)
+            };
+            w.r = r.map(T::splat);
+            w.dr = dr.map(T::splat);
+        }
+    }
+
+    /// The road part of [`Self::fill_inputs`], read lane by lane.
+    #[inline(always)]
+    fn fill_road(&self, t: f64, w: &mut Inputs<T>) {
         // Lanes are at most 8 wide; the road is evaluated per lane in scalar code, gathered
         // lane-minor so each corner's lane vector is one contiguous load.
         let mut zr = [[0.0; 8]; 4];
@@ -240,15 +269,6 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         for i in 0..4 {
             w.zr[i] = T::from_fn(|l| zr[i][l]);
             w.dzr[i] = T::from_fn(|l| dzr[i][l]);
-        }
-        if let Some(rf) = self.reference {
-            let (r, dr) = if before {
-                rf.eval_before(t)
-            } else {
-                rf.eval(t)
-            };
-            w.r = r.map(T::splat);
-            w.dr = dr.map(T::splat);
         }
     }
 

@@ -24,6 +24,12 @@ pub trait Real:
     const LANES: usize;
     fn splat(v: f64) -> Self;
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
+    /// The first `LANES` values of `s` (which must hold that many), lane `i` from `s[i]`.
+    #[inline(always)]
+    fn from_slice(s: &[f64]) -> Self {
+        let s = &s[..Self::LANES];
+        Self::from_fn(|i| s[i])
+    }
     fn lane(&self, i: usize) -> f64;
     /// |x| per lane.
     fn abs(self) -> Self;

@@ -248,6 +248,7 @@ pub fn simulate_from(
     let lane = LaneRun {
         coeffs,
         roads: &[road],
+        grid: None,
         speed: &[timing.speed],
         wheelbase: &[vehicle.wheelbase()],
         reference,

@@ -473,6 +473,16 @@ mod x86 {
             out
         }
         #[inline(always)]
+        fn from_slice(s: &[f64]) -> Self {
+            // One unaligned load per register straight from `s`, not through a stack copy.
+            let s = &s[..Self::LANES];
+            let mut out = Self::splat(0.0);
+            for i in 0..K {
+                out.0[i] = unsafe { R::load(s.as_ptr().add(i * R::W)) };
+            }
+            out
+        }
+        #[inline(always)]
         fn lane(&self, i: usize) -> f64 {
             assert!(i < Self::LANES);
             self.to_array()[i]

@@ -114,6 +114,30 @@ fn lane_widths_bit_identical() {
 }
 
 #[test]
+fn interleaved_grid_equals_lane_by_lane_road() {
+    // The lanes of a group read one interleaved grid when they share speed and wheelbase, and
+    // their own profiles one by one when they do not. Speeds cycling [20, 25] put every group on
+    // the lane-by-lane path; its roads at 20 m/s must be the bits of the one-speed batch's,
+    // whose groups all take the interleaved path.
+    let one = small_batch();
+    let mut mixed = small_batch();
+    mixed.speeds = (0..mixed.n_roads)
+        .map(|i| if i % 2 == 0 { 20.0 } else { 25.0 })
+        .collect();
+    for lanes in [8, 4, 2] {
+        let (mut a, mut b) = (one.clone(), mixed.clone());
+        (a.lanes, b.lanes) = (lanes, lanes);
+        let (a, b) = (run(&a, 2), run(&b, 2));
+        let even = |rows: &[[f64; N_METRICS]]| rows.iter().step_by(2).copied().collect::<Vec<_>>();
+        assert_rows_identical(
+            &even(&a.metrics),
+            &even(&b.metrics),
+            &format!("lanes {lanes}: interleaved vs lane by lane"),
+        );
+    }
+}
+
+#[test]
 fn chunk_equals_rows_of_whole() {
     let b = small_batch();
     let whole = run(&b, 2);

@@ -1,10 +1,18 @@
 //! What one lane of an ensemble drives: the grid generated for its random road, or the batch's
 //! fixed road (`LaneRoad`); and the rule the random road's band puts on speed and step
 //! ([`check_band_resolved`]), the random-road counterpart of [`super::check_resolved`].
+//!
+//! [`LaneGrid`] is a lane group's grids stored lane-minor: when every lane drives its own grid
+//! on the same points (x0, dx, length) at the same speed and wheelbase, as in any batch of one
+//! car at one speed, all lanes read the same grid index at every stage, so the road is one
+//! index computation and four vector loads per axle instead of one scalar interpolation per
+//! lane and corner. The arithmetic per lane is [`TwoTrackProfile`]'s, operation for operation,
+//! so the inputs are the same bits either way.
 
 use super::iso8608::{RandomRoad, TwoTrackProfile};
 use super::{AnyRoad, Road, TrackSample};
 use crate::error::{Error, Result};
+use crate::lanes::Real;
 
 /// Roads the batch hands a lane: a generated grid or the fixed road.
 pub(crate) enum LaneRoad<'a> {
@@ -19,6 +27,80 @@ impl Road for LaneRoad<'_> {
             LaneRoad::Grid(g) => g.sample(x),
             LaneRoad::Fixed(r) => r.sample(x),
         }
+    }
+}
+
+/// The grids of one lane group, interleaved: sample `i` of lane `l` is `left[i L + l]` and
+/// `right[i L + l]` for `L` lanes, so the lanes of one sample are contiguous.
+#[derive(Debug, Default)]
+pub struct LaneGrid {
+    x0: f64,
+    dx: f64,
+    n: usize,
+    lanes: usize,
+    left: Vec<f64>,
+    right: Vec<f64>,
+}
+
+impl LaneGrid {
+    /// Interleaves `grids` (one per lane). False, leaving the grid unusable, when they do not
+    /// share their points: the lanes must then be read one by one.
+    pub fn fill(&mut self, grids: &[&TwoTrackProfile]) -> bool {
+        self.lanes = 0;
+        let Some(first) = grids.first() else {
+            return false;
+        };
+        let n = first.len();
+        let same = |g: &&TwoTrackProfile| {
+            g.x0.to_bits() == first.x0.to_bits()
+                && g.dx.to_bits() == first.dx.to_bits()
+                && g.left.len() == n
+                && g.right.len() == n
+        };
+        if !grids.iter().all(same) {
+            return false;
+        }
+        let lanes = grids.len();
+        for (buf, track) in [(&mut self.left, 0), (&mut self.right, 1)] {
+            buf.clear();
+            buf.resize(n * lanes, 0.0);
+            for (l, g) in grids.iter().enumerate() {
+                let src = if track == 0 { &g.left } else { &g.right };
+                for (i, v) in src.iter().enumerate() {
+                    buf[i * lanes + l] = *v;
+                }
+            }
+        }
+        (self.x0, self.dx, self.n, self.lanes) = (first.x0, first.dx, n, lanes);
+        true
+    }
+
+    /// Lane `T`'s view of every grid at `x` (m): `[left, right, left slope, right slope]`,
+    /// each lane exactly [`TwoTrackProfile::sample`] of its own grid (zero outside the grid).
+    #[inline(always)]
+    pub fn sample<T: Real>(&self, x: f64) -> [T; 4] {
+        assert_eq!(
+            self.lanes,
+            T::LANES,
+            "a lane grid read with its own lane width"
+        );
+        let n = self.n;
+        let u = (x - self.x0) / self.dx;
+        if u.is_nan() || u < 0.0 || n < 2 || u > (n - 1) as f64 {
+            return [T::splat(0.0); 4];
+        }
+        let i = (u as usize).min(n - 2);
+        let w = T::splat(u - i as f64);
+        let inv = T::splat(1.0 / self.dx);
+        let at = |v: &[f64], i: usize| T::from_slice(&v[i * T::LANES..(i + 1) * T::LANES]);
+        let (l0, l1) = (at(&self.left, i), at(&self.left, i + 1));
+        let (r0, r1) = (at(&self.right, i), at(&self.right, i + 1));
+        [
+            l0 + w * (l1 - l0),
+            r0 + w * (r1 - r0),
+            (l1 - l0) * inv,
+            (r1 - r0) * inv,
+        ]
     }
 }
 
@@ -61,6 +143,74 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+    }
+
+    fn grid(x0: f64, dx: f64, n: usize, seed: u64) -> TwoTrackProfile {
+        // A small xorshift: heights that differ per lane and sample.
+        let mut s = seed | 1;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        TwoTrackProfile {
+            x0,
+            dx,
+            left: (0..n).map(|_| 0.01 * next()).collect(),
+            right: (0..n).map(|_| 0.01 * next()).collect(),
+        }
+    }
+
+    #[test]
+    fn the_interleaved_grid_reads_each_lane_as_its_own_profile() {
+        // Against TwoTrackProfile::sample of each lane's own grid, bit for bit, inside the grid,
+        // on its ends and grid points, outside it and at NaN.
+        use crate::lanes::f64x4;
+        let grids: Vec<TwoTrackProfile> = (0..4).map(|l| grid(-3.1, 0.04, 300, 7 + l)).collect();
+        let refs: Vec<&TwoTrackProfile> = grids.iter().collect();
+        let mut lg = LaneGrid::default();
+        assert!(lg.fill(&refs));
+        let end = -3.1 + 299.0 * 0.04;
+        let mut xs: Vec<f64> = (0..2000).map(|i| -3.3 + i as f64 * 0.00637).collect();
+        xs.extend([
+            -3.1,
+            end,
+            end + 1e-12,
+            -3.1 - 1e-12,
+            0.0,
+            f64::NAN,
+            f64::INFINITY,
+        ]);
+        xs.extend((0..300).map(|i| -3.1 + i as f64 * 0.04));
+        for x in xs {
+            let v = lg.sample::<f64x4>(x);
+            for (l, g) in grids.iter().enumerate() {
+                let s = g.sample(x);
+                let want = [s.left, s.right, s.left_slope, s.right_slope];
+                for q in 0..4 {
+                    assert_eq!(
+                        v[q].lane(l).to_bits(),
+                        want[q].to_bits(),
+                        "x {x} lane {l} q {q}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn grids_on_different_points_are_not_interleaved() {
+        let a = grid(0.0, 0.04, 100, 3);
+        for b in [
+            grid(0.01, 0.04, 100, 5),
+            grid(0.0, 0.05, 100, 5),
+            grid(0.0, 0.04, 99, 5),
+        ] {
+            assert!(!LaneGrid::default().fill(&[&a, &b]));
+        }
+        assert!(!LaneGrid::default().fill(&[]));
+        assert!(LaneGrid::default().fill(&[&a, &grid(0.0, 0.04, 100, 5)]));
     }
 
     #[test]

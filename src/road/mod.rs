@@ -33,8 +33,8 @@ pub mod measured;
 
 pub use any::AnyRoad;
 pub use fixed::{BumpRoad, FlatRoad, SineRoad};
-pub use lane::check_band_resolved;
 pub(crate) use lane::LaneRoad;
+pub use lane::{check_band_resolved, LaneGrid};
 pub use measured::ProfileRoad;
 
 /// Fewest RK4 steps per period of the shortest wavelength of a fixed road (at the car's speed)
