@@ -175,6 +175,60 @@ struct Scratch {
     response: Option<((Vehicle, Controller), Result<StationaryResponse>)>,
 }
 
+impl Scratch {
+    /// Heap bytes held by the buffers that grow with the road.
+    fn bytes(&self) -> usize {
+        let f = std::mem::size_of::<f64>();
+        let profiles: usize = self
+            .profiles
+            .iter()
+            .map(|p| p.left.capacity() + p.right.capacity())
+            .sum();
+        let fft = self.generator.as_ref().map_or(0, |g| g.buffer_bytes());
+        (profiles + self.grid.capacity()) * f + fft
+    }
+}
+
+/// Scratch handed back by finished calls, for the next call on the same road model: a small
+/// batch would otherwise allocate (and the kernel zero-fill, page by page) its FFT, profile
+/// and grid buffers anew on every call. Buffers are overwritten before they are read, so a
+/// reused scratch gives the same bits as a new one.
+static SPARE: Mutex<Vec<Scratch>> = Mutex::new(Vec::new());
+/// At most this many spare scratches of at most `SPARE_BYTES` each are kept (32 MB at most).
+const SPARE_COUNT: usize = 8;
+const SPARE_BYTES: usize = 4 << 20;
+
+/// A scratch that goes back to [`SPARE`] when dropped (if small enough to keep).
+struct Pooled(Option<Scratch>);
+
+impl Drop for Pooled {
+    fn drop(&mut self) {
+        if let Some(s) = self.0.take().filter(|s| s.bytes() <= SPARE_BYTES) {
+            let mut spare = SPARE.lock().unwrap_or_else(|e| e.into_inner());
+            if spare.len() < SPARE_COUNT {
+                spare.push(s);
+            }
+        }
+    }
+}
+
+impl std::ops::Deref for Pooled {
+    type Target = Scratch;
+    fn deref(&self) -> &Scratch {
+        self.0
+            .as_ref()
+            .expect("a pooled scratch is present until dropped")
+    }
+}
+
+impl std::ops::DerefMut for Pooled {
+    fn deref_mut(&mut self) -> &mut Scratch {
+        self.0
+            .as_mut()
+            .expect("a pooled scratch is present until dropped")
+    }
+}
+
 /// Remembers the last few results of `f(key)` in `cache` (most recent first): the set-up that
 /// depends only on (car, controller, actuator[, dt]) — eigenvalue checks, the modal model of
 /// the stationary start — is then paid once per pair, not again by every call of an
@@ -753,17 +807,27 @@ impl Batch {
         Ok(())
     }
 
-    fn scratch(&self) -> Result<Scratch> {
-        Ok(Scratch {
-            generator: match &self.road {
-                BatchRoad::Iso8608(road) => Some(Iso8608Generator::new(*road)?),
-                BatchRoad::Fixed(_) => None,
-            },
+    /// A scratch for this batch's road model: a spare one when a finished call left one.
+    fn scratch(&self) -> Result<Pooled> {
+        let road = match &self.road {
+            BatchRoad::Iso8608(road) => Some(road),
+            BatchRoad::Fixed(_) => None,
+        };
+        let matches = |s: &Scratch| s.generator.as_ref().map(|g| g.road()) == road;
+        let spare = {
+            let mut spare = SPARE.lock().unwrap_or_else(|e| e.into_inner());
+            spare.iter().position(matches).map(|i| spare.swap_remove(i))
+        };
+        if let Some(s) = spare {
+            return Ok(Pooled(Some(s)));
+        }
+        Ok(Pooled(Some(Scratch {
+            generator: road.map(|r| Iso8608Generator::new(*r)).transpose()?,
             lines: RoadLines::default(),
             profiles: Vec::new(),
             grid: LaneGrid::default(),
             response: None,
-        })
+        })))
     }
 
     /// Runs every lane group of `T::LANES` roads into `out`'s preallocated rows, in

@@ -75,6 +75,11 @@ impl LaneGrid {
         true
     }
 
+    /// Values the buffers can hold without reallocating.
+    pub fn capacity(&self) -> usize {
+        self.left.capacity() + self.right.capacity()
+    }
+
     /// Lane `T`'s view of every grid at `x` (m): `[left, right, left slope, right slope]`,
     /// each lane exactly [`TwoTrackProfile::sample`] of its own grid (zero outside the grid).
     #[inline(always)]

@@ -290,6 +290,12 @@ impl Iso8608Generator {
         })
     }
 
+    /// Heap bytes of the FFT buffers.
+    pub fn buffer_bytes(&self) -> usize {
+        let c = self.left.capacity() + self.right.capacity() + self.scratch.capacity();
+        c * std::mem::size_of::<Complex64>()
+    }
+
     /// The road definition this generator draws from.
     pub fn road(&self) -> &RandomRoad {
         &self.road
