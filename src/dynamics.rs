@@ -5,7 +5,8 @@
 //! `xm = (xm_heave, xm_pitch, xm_roll)` (constant zero for controllers without one), the
 //! four lagged actuator forces (constant zero without an actuator lag), and room for the
 //! states `xc` of a user's linear controller ([`crate::controller::Lti`]), of which only the
-//! first [`Coeffs::order`] are integrated ([`Coeffs::n_active`]).
+//! first [`Coeffs::order`] are integrated ([`Coeffs::n_active`]). The reference model and the
+//! lags are integrated only when they move ([`crate::integrator::Active`]).
 //!
 //! Two non-linearities of MODEL.md ("Where the linear model stops being true") are optional
 //! and cost nothing when no lane uses them: a unilateral tyre (the dynamic tyre force is
@@ -32,7 +33,7 @@ pub const ACT: usize = N_PLANT + N_REF;
 pub const CTRL: usize = ACT + N_ACT;
 /// Controller states carried after the actuators (the highest order the kernel takes).
 pub const N_CTRL: usize = MAX_ORDER;
-/// Length of the state array; a run integrates its first [`Coeffs::n_active`] entries.
+/// Length of the state array; a run integrates at most its first [`Coeffs::n_active`] entries.
 pub const N_STATE: usize = CTRL + N_CTRL;
 /// States that must stay bounded (plant and reference model; forces may be large).
 pub const N_BOUNDED: usize = N_PLANT + N_REF;
@@ -461,6 +462,12 @@ impl<T: Real> Coeffs<T> {
     pub fn set_inputs(&mut self, reference: bool, noise: bool) {
         self.has_reference = reference;
         self.has_noise = noise;
+    }
+
+    /// True when the reference model moves (a demand drives it); its states are otherwise
+    /// exactly constant.
+    pub fn has_reference(&self) -> bool {
+        self.has_reference
     }
 
     /// Whether the lagged-force states are integrated.

@@ -5,9 +5,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::actuator::NoiseProcess;
 use crate::controller::Reference;
-use crate::dynamics::{Coeffs, Inputs, CTRL, N_BOUNDED, N_STATE};
+use crate::dynamics::{Coeffs, Inputs, ACT, CTRL, N_BOUNDED, N_CTRL, N_STATE};
 use crate::lanes::Real;
 use crate::road::{corner_input, LaneGrid, Road};
+use crate::vehicle::N_PLANT;
 use crate::vehicle::STATE_NAMES;
 
 /// One RK4 step from `x` with step `h`, given `k1 = f(x, t)`. `f(x, end)` evaluates the
@@ -90,40 +91,62 @@ pub fn rk4_step_with<T: Real, const S: usize>(
     }
 }
 
-/// [`rk4_step_in_place`] on the first `len` entries only, with caller-owned stage buffers
-/// (the entries past `len` are neither read nor written): the lane kernel's state has room
-/// for controller states that most runs do not use, and those cost nothing then.
+/// The entries of the lane kernel's state a run integrates: the plant always, the reference
+/// model and the actuator lags only when they move, and the first `NC` controller states
+/// (the kernel's padded order). The others have a derivative of exactly 0 in such a run, so
+/// RK4 would leave them at their start values anyway: skipping them gives the same bits.
+#[derive(Debug, Clone, Copy)]
+pub struct Active<const NC: usize> {
+    pub reference: bool,
+    pub lag: bool,
+}
+
+/// [`rk4_step_in_place`] on the [`Active`] entries only, with caller-owned stage buffers (the
+/// other entries are neither read nor written).
 #[inline(always)]
-pub fn rk4_prefix_in_place<T: Real, const S: usize>(
-    x: &mut [T; S],
-    k1: &[T; S],
+pub fn rk4_active_in_place<T: Real, const NC: usize>(
+    x: &mut [T; N_STATE],
+    k1: &[T; N_STATE],
     h: f64,
-    len: usize,
-    buf: &mut [[T; S]; 3],
-    f: &mut impl Derivative<T, S>,
+    set: Active<NC>,
+    buf: &mut [[T; N_STATE]; 3],
+    f: &mut impl Derivative<T, N_STATE>,
 ) {
+    // A macro rather than a closure, so every loop is sure to be inlined with constant bounds.
+    macro_rules! each {
+        ($i:ident => $body:block) => {
+            for $i in 0..N_PLANT $body
+            if set.reference {
+                for $i in N_PLANT..ACT $body
+            }
+            if set.lag {
+                for $i in ACT..CTRL $body
+            }
+            for $i in CTRL..CTRL + NC $body
+        };
+    }
     let hh = T::splat(0.5 * h);
     let hf = T::splat(h);
     let h6 = T::splat(h / 6.0);
     let two = T::splat(2.0);
     let [xs, k, acc] = buf;
-    for i in 0..len {
+    each!(i => {
         xs[i] = x[i] + hh * k1[i];
-    }
+    });
     f.eval(xs, false, k);
-    for i in 0..len {
+    each!(i => {
         acc[i] = k[i];
         xs[i] = x[i] + hh * k[i];
-    }
+    });
     f.eval(xs, false, k);
-    for i in 0..len {
+    each!(i => {
         acc[i] = acc[i] + k[i];
         xs[i] = x[i] + hf * k[i];
-    }
+    });
     f.eval(xs, true, k);
-    for i in 0..len {
+    each!(i => {
         x[i] = x[i] + h6 * (k1[i] + two * acc[i] + k[i]);
-    }
+    });
 }
 
 /// A state magnitude past which the linear model has lost all meaning (m, rad, m/s, rad/s):
@@ -327,7 +350,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         let zero = T::splat(0.0);
         let (mut dx, mut f) = ([zero; N_STATE], [zero; 4]);
         self.coeffs.eval_into(&x, &w, &mut dx, &mut f);
-        let n_active = self.coeffs.n_integrated();
+        let n_ctrl = self.coeffs.n_integrated() - CTRL;
         let mut stages = [[zero; N_STATE]; 3];
         let mut diverged: Vec<Option<Divergence>> = vec![None; T::LANES];
         let mut alive = T::LANES;
@@ -364,19 +387,30 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 end: &w_end,
                 forces: [zero; 4],
             };
-            // The prefix length is one of a few constants the loops unroll on.
-            match n_active {
-                CTRL => rk4_prefix_in_place(&mut x, &dx, dt, CTRL, &mut stages, &mut stage),
-                n if n == CTRL + 4 => {
-                    rk4_prefix_in_place(&mut x, &dx, dt, CTRL + 4, &mut stages, &mut stage)
+            // The controller's padded order is one of a few constants the loops unroll on.
+            let (reference, lag) = (self.coeffs.has_reference(), self.coeffs.has_lag());
+            let (x, s) = (&mut x, &mut stage);
+            match n_ctrl {
+                0 => {
+                    rk4_active_in_place(x, &dx, dt, Active::<0> { reference, lag }, &mut stages, s)
                 }
-                n if n == CTRL + 8 => {
-                    rk4_prefix_in_place(&mut x, &dx, dt, CTRL + 8, &mut stages, &mut stage)
+                4 => {
+                    rk4_active_in_place(x, &dx, dt, Active::<4> { reference, lag }, &mut stages, s)
                 }
-                n if n == CTRL + 16 => {
-                    rk4_prefix_in_place(&mut x, &dx, dt, CTRL + 16, &mut stages, &mut stage)
+                8 => {
+                    rk4_active_in_place(x, &dx, dt, Active::<8> { reference, lag }, &mut stages, s)
                 }
-                _ => rk4_prefix_in_place(&mut x, &dx, dt, N_STATE, &mut stages, &mut stage),
+                16 => {
+                    rk4_active_in_place(x, &dx, dt, Active::<16> { reference, lag }, &mut stages, s)
+                }
+                _ => rk4_active_in_place(
+                    x,
+                    &dx,
+                    dt,
+                    Active::<N_CTRL> { reference, lag },
+                    &mut stages,
+                    s,
+                ),
             }
             if self.reference.is_some() || self.noise.is_some() {
                 self.fill_inputs(t, false, &mut w);
