@@ -172,7 +172,7 @@ struct Scratch {
     profiles: Vec<TwoTrackProfile>,
     /// The group's profiles interleaved, when they share their grid.
     grid: LaneGrid,
-    response: Option<((Vehicle, Controller), Result<StationaryResponse>)>,
+    response: Option<((Vehicle, Controller, Actuator), Result<StationaryResponse>)>,
 }
 
 impl Scratch {
@@ -198,6 +198,12 @@ static SPARE: Mutex<Vec<Scratch>> = Mutex::new(Vec::new());
 const SPARE_COUNT: usize = 8;
 const SPARE_BYTES: usize = 4 << 20;
 
+/// Frees the buffers finished calls keep for the next call (at most `SPARE_COUNT` x
+/// `SPARE_BYTES`); the next call allocates new ones. Results are the same either way.
+pub fn release_buffers() {
+    SPARE.lock().unwrap_or_else(|e| e.into_inner()).clear();
+}
+
 /// A scratch that goes back to [`SPARE`] when dropped (if small enough to keep).
 struct Pooled(Option<Scratch>);
 
@@ -205,9 +211,11 @@ impl Drop for Pooled {
     fn drop(&mut self) {
         if let Some(s) = self.0.take().filter(|s| s.bytes() <= SPARE_BYTES) {
             let mut spare = SPARE.lock().unwrap_or_else(|e| e.into_inner());
-            if spare.len() < SPARE_COUNT {
-                spare.push(s);
+            // The newest is kept: a loop of calls reuses the road model it ran last.
+            if spare.len() == SPARE_COUNT {
+                spare.remove(0);
             }
+            spare.push(s);
         }
     }
 }
@@ -292,10 +300,12 @@ impl Scratch {
         controller: &Controller,
         hardware: &Hardware,
     ) -> &Result<StationaryResponse> {
-        let hit = matches!(&self.response, Some(((v, c), _)) if v == vehicle && c == controller);
+        let a = &hardware.actuator;
+        let hit = matches!(&self.response, Some(((v, c, h), _))
+            if v == vehicle && c == controller && h == a);
         if !hit {
-            let r = stationary_response(vehicle, controller, &hardware.actuator);
-            self.response = Some(((*vehicle, controller.clone()), r));
+            let r = stationary_response(vehicle, controller, a);
+            self.response = Some(((*vehicle, controller.clone(), *a), r));
         }
         &self.response.as_ref().expect("just set").1
     }
@@ -816,7 +826,7 @@ impl Batch {
         let matches = |s: &Scratch| s.generator.as_ref().map(|g| g.road()) == road;
         let spare = {
             let mut spare = SPARE.lock().unwrap_or_else(|e| e.into_inner());
-            spare.iter().position(matches).map(|i| spare.swap_remove(i))
+            spare.iter().rposition(matches).map(|i| spare.remove(i))
         };
         if let Some(s) = spare {
             return Ok(Pooled(Some(s)));

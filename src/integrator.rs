@@ -389,28 +389,15 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
             };
             // The controller's padded order is one of a few constants the loops unroll on.
             let (reference, lag) = (self.coeffs.has_reference(), self.coeffs.has_lag());
-            let (x, s) = (&mut x, &mut stage);
-            match n_ctrl {
-                0 => {
-                    rk4_active_in_place(x, &dx, dt, Active::<0> { reference, lag }, &mut stages, s)
+            {
+                let (x, s, b) = (&mut x, &mut stage, &mut stages);
+                match n_ctrl {
+                    0 => rk4_active_in_place(x, &dx, dt, Active::<0> { reference, lag }, b, s),
+                    4 => rk4_active_in_place(x, &dx, dt, Active::<4> { reference, lag }, b, s),
+                    8 => rk4_active_in_place(x, &dx, dt, Active::<8> { reference, lag }, b, s),
+                    16 => rk4_active_in_place(x, &dx, dt, Active::<16> { reference, lag }, b, s),
+                    _ => rk4_active_in_place(x, &dx, dt, Active::<N_CTRL> { reference, lag }, b, s),
                 }
-                4 => {
-                    rk4_active_in_place(x, &dx, dt, Active::<4> { reference, lag }, &mut stages, s)
-                }
-                8 => {
-                    rk4_active_in_place(x, &dx, dt, Active::<8> { reference, lag }, &mut stages, s)
-                }
-                16 => {
-                    rk4_active_in_place(x, &dx, dt, Active::<16> { reference, lag }, &mut stages, s)
-                }
-                _ => rk4_active_in_place(
-                    x,
-                    &dx,
-                    dt,
-                    Active::<N_CTRL> { reference, lag },
-                    &mut stages,
-                    s,
-                ),
             }
             if self.reference.is_some() || self.noise.is_some() {
                 self.fill_inputs(t, false, &mut w);

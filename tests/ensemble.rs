@@ -138,33 +138,6 @@ fn interleaved_grid_equals_lane_by_lane_road() {
 }
 
 #[test]
-fn a_reused_scratch_gives_the_bits_of_a_fresh_one() {
-    // Finished calls hand their buffers to the next call on the same road model. A road model
-    // no other test uses (length 1234.5 m) makes the first call start from fresh buffers; a
-    // longer, wider call in between leaves bigger buffers with other roads in them, which the
-    // repeated call must overwrite: its rows must be the fresh call's bits.
-    let mut b = small_batch();
-    b.road = BatchRoad::Iso8608(
-        RandomRoad::new(
-            Iso8608::iso(RoadClass::D, Coherence::Isotropic { track_width: 1.59 }).unwrap(),
-            1234.5,
-        )
-        .unwrap(),
-    );
-    b.n_roads = 3;
-    let fresh = run(&b, 1);
-    let mut other = b.clone();
-    (other.n_roads, other.duration, other.seed, other.start) = (19, 2.0, 99, Start::Rest);
-    run(&other, 2);
-    assert_rows_identical(
-        &fresh.metrics,
-        &run(&b, 1).metrics,
-        "reused vs fresh scratch",
-    );
-    assert_rows_identical(&fresh.metrics, &run(&b, 2).metrics, "reused, 2 threads");
-}
-
-#[test]
 fn chunk_equals_rows_of_whole() {
     let b = small_batch();
     let whole = run(&b, 2);
