@@ -4,41 +4,22 @@
 //! stops the run with `Error::Cancelled`; `replay(i)` reproduces row i and the recorded traces;
 //! a diverging run is flagged without disturbing its lane-mates.
 
+mod common;
+
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 
 use damperx::ensemble::{run_on_threads, Batch, BatchOutput, BatchRoad, Quantity};
 use damperx::metrics::{metric_names, N_METRICS};
-use damperx::road::iso8608::{Coherence, Iso8608, RandomRoad, RoadClass, DEFAULT_ROAD_LENGTH};
-use damperx::stationary::Start;
-use damperx::{AnyRoad, Controller, Error, Lmfc, ProfileRoad, Vehicle};
+use damperx::road::iso8608::{RoadClass, DEFAULT_ROAD_LENGTH};
+use damperx::{AnyRoad, Error, ProfileRoad};
 
 /// 11 roads: lanes of 8 leave the second group partly filled.
 fn small_batch() -> Batch {
     Batch {
-        vehicles: vec![Vehicle::default()],
-        controllers: vec![Controller::Lmfc(
-            Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap(),
-        )],
-        speeds: vec![20.0],
-        road: BatchRoad::Iso8608(
-            RandomRoad::new(
-                Iso8608::iso(RoadClass::C, Coherence::Isotropic { track_width: 1.59 }).unwrap(),
-                DEFAULT_ROAD_LENGTH,
-            )
-            .unwrap(),
-        ),
         seed: 7,
         n_roads: 11,
-        first_road: 0,
         duration: 0.5,
-        dt: 1e-3,
-        warmup: 0.5,
-        start: Start::Auto,
-        seat: damperx::metrics::DEFAULT_SEAT,
-        record: vec![],
-        decimate: 1,
-        lanes: 8,
-        hardware: Default::default(),
+        ..common::paper_lmfc(common::iso8608(RoadClass::C, DEFAULT_ROAD_LENGTH))
     }
 }
 

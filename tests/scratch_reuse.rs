@@ -3,41 +3,23 @@
 //! model. This file is its own test binary, so no other test shares the spare scratches and
 //! each call below is sure to reuse the one the call before left.
 
+mod common;
+
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 
 use damperx::actuator::Actuator;
-use damperx::ensemble::{release_buffers, Batch, BatchRoad};
+use damperx::ensemble::{release_buffers, Batch};
 use damperx::metrics::N_METRICS;
-use damperx::road::iso8608::{Coherence, Iso8608, RandomRoad, RoadClass};
+use damperx::road::iso8608::RoadClass;
 use damperx::stationary::Start;
-use damperx::{Controller, Lmfc, Vehicle};
 
 fn batch() -> Batch {
     Batch {
-        vehicles: vec![Vehicle::default()],
-        controllers: vec![Controller::Lmfc(
-            Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap(),
-        )],
-        speeds: vec![20.0],
-        road: BatchRoad::Iso8608(
-            RandomRoad::new(
-                Iso8608::iso(RoadClass::D, Coherence::Isotropic { track_width: 1.59 }).unwrap(),
-                1234.5,
-            )
-            .unwrap(),
-        ),
         seed: 7,
         n_roads: 3,
-        first_road: 0,
         duration: 0.5,
-        dt: 1e-3,
-        warmup: 0.5,
-        start: Start::Auto,
-        seat: damperx::metrics::DEFAULT_SEAT,
-        record: vec![],
-        decimate: 1,
-        lanes: 8,
-        hardware: Default::default(),
+        // A road model no other call in this binary uses, so the first call's buffers are new.
+        ..common::paper_lmfc(common::iso8608(RoadClass::D, 1234.5))
     }
 }
 

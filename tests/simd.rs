@@ -6,43 +6,30 @@
 //! differently from scalar IEEE arithmetic would change a metric's bits; and the CPU's own
 //! feature detection for which paths exist.
 
+mod common;
+
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 
 use damperx::actuator::{Actuator, Hardware, SensorNoise};
 use damperx::ensemble::{Batch, BatchOutput, BatchRoad};
-use damperx::road::iso8608::{Coherence, Iso8608, RandomRoad, RoadClass, DEFAULT_ROAD_LENGTH};
+use damperx::road::iso8608::{RoadClass, DEFAULT_ROAD_LENGTH};
 use damperx::simd::{with_simd, Simd};
 use damperx::stationary::Start;
 use damperx::vehicle::TyreModel;
-use damperx::{Controller, Lmfc, Vehicle};
+use damperx::Vehicle;
 
 fn road(class: RoadClass) -> BatchRoad {
-    let spec = Iso8608::iso(class, Coherence::Isotropic { track_width: 1.59 }).unwrap();
-    BatchRoad::Iso8608(RandomRoad::new(spec, DEFAULT_ROAD_LENGTH).unwrap())
+    common::iso8608(class, DEFAULT_ROAD_LENGTH)
 }
 
 /// The canonical case of BENCHMARKS.md, shortened: 12 roads (a full lane group of 8 and a
 /// padded one), stationary start.
 fn canonical() -> Batch {
     Batch {
-        vehicles: vec![Vehicle::default()],
-        controllers: vec![Controller::Lmfc(
-            Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap(),
-        )],
-        speeds: vec![20.0],
-        road: road(RoadClass::C),
         seed: 11,
         n_roads: 12,
-        first_road: 0,
         duration: 1.5,
-        dt: 1e-3,
-        warmup: 0.5,
-        start: Start::Auto,
-        seat: damperx::metrics::DEFAULT_SEAT,
-        record: vec![],
-        decimate: 1,
-        lanes: 8,
-        hardware: Default::default(),
+        ..common::paper_lmfc(road(RoadClass::C))
     }
 }
 
