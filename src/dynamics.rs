@@ -400,11 +400,11 @@ impl<T: Real> Coeffs<T> {
         CTRL + self.order()
     }
 
-    /// [`Coeffs::n_active`] rounded up to the kernel's padded order (4, 8, 16 or 24 controller
+    /// [`Coeffs::order`] rounded up to the kernel's padded order (0, 4, 8, 16 or 24 controller
     /// states): integrating the padding costs less than a loop of run-time length, and the
     /// padding states stay exactly 0 (their derivative is never written).
-    pub fn n_integrated(&self) -> usize {
-        CTRL + self.lti.as_ref().map_or(0, |l| l.stride)
+    pub fn padded_order(&self) -> usize {
+        self.lti.as_ref().map_or(0, |l| l.stride)
     }
 
     /// The value of measurement `m` (the body states `y`, `dy` as the controller sees them,

@@ -350,7 +350,8 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         let zero = T::splat(0.0);
         let (mut dx, mut f) = ([zero; N_STATE], [zero; 4]);
         self.coeffs.eval_into(&x, &w, &mut dx, &mut f);
-        let n_ctrl = self.coeffs.n_integrated() - CTRL;
+        let n_ctrl = self.coeffs.padded_order();
+        let (reference, lag) = (self.coeffs.has_reference(), self.coeffs.has_lag());
         let mut stages = [[zero; N_STATE]; 3];
         let mut diverged: Vec<Option<Divergence>> = vec![None; T::LANES];
         let mut alive = T::LANES;
@@ -388,7 +389,6 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 forces: [zero; 4],
             };
             // The controller's padded order is one of a few constants the loops unroll on.
-            let (reference, lag) = (self.coeffs.has_reference(), self.coeffs.has_lag());
             {
                 let (x, s, b) = (&mut x, &mut stage, &mut stages);
                 match n_ctrl {

@@ -9,6 +9,7 @@
 //! lane and corner. The arithmetic per lane is [`TwoTrackProfile`]'s, operation for operation,
 //! so the inputs are the same bits either way.
 
+use super::iso8608::profile::segment;
 use super::iso8608::{RandomRoad, TwoTrackProfile};
 use super::{AnyRoad, Road, TrackSample};
 use crate::error::{Error, Result};
@@ -61,14 +62,11 @@ impl LaneGrid {
             return false;
         }
         let lanes = grids.len();
-        for (buf, track) in [(&mut self.left, 0), (&mut self.right, 1)] {
-            buf.clear();
-            buf.resize(n * lanes, 0.0);
-            for (l, g) in grids.iter().enumerate() {
-                let src = if track == 0 { &g.left } else { &g.right };
-                for (i, v) in src.iter().enumerate() {
-                    buf[i * lanes + l] = *v;
-                }
+        self.left.resize(n * lanes, 0.0);
+        self.right.resize(n * lanes, 0.0);
+        for (l, g) in grids.iter().enumerate() {
+            for (i, (zl, zr)) in g.left.iter().zip(&g.right).enumerate() {
+                (self.left[i * lanes + l], self.right[i * lanes + l]) = (*zl, *zr);
             }
         }
         (self.x0, self.dx, self.n, self.lanes) = (first.x0, first.dx, n, lanes);
@@ -89,13 +87,10 @@ impl LaneGrid {
             T::LANES,
             "a lane grid read with its own lane width"
         );
-        let n = self.n;
-        let u = (x - self.x0) / self.dx;
-        if u.is_nan() || u < 0.0 || n < 2 || u > (n - 1) as f64 {
+        let Some((i, w)) = segment(self.x0, self.dx, self.n, x) else {
             return [T::splat(0.0); 4];
-        }
-        let i = (u as usize).min(n - 2);
-        let w = T::splat(u - i as f64);
+        };
+        let w = T::splat(w);
         let inv = T::splat(1.0 / self.dx);
         let at = |v: &[f64], i: usize| T::from_slice(&v[i * T::LANES..(i + 1) * T::LANES]);
         let (l0, l1) = (at(&self.left, i), at(&self.left, i + 1));

@@ -51,18 +51,28 @@ impl TwoTrackProfile {
     }
 }
 
+/// The segment of the grid `x_i = x0 + i dx` (`n` points) that holds `x`: its first index `i`
+/// and the weight `w` of point `i + 1` (the last point belongs to the last segment); `None`
+/// outside the grid, for a NaN `x`, and for fewer than two points. One rule for every reader
+/// of a grid (this profile and [`crate::road::LaneGrid`]), so they interpolate alike.
+#[inline(always)]
+pub(crate) fn segment(x0: f64, dx: f64, n: usize, x: f64) -> Option<(usize, f64)> {
+    let u = (x - x0) / dx;
+    // `u.is_nan()` catches a NaN x, which every comparison would let through.
+    if u.is_nan() || u < 0.0 || n < 2 || u > (n - 1) as f64 {
+        return None;
+    }
+    let i = (u as usize).min(n - 2);
+    Some((i, u - i as f64))
+}
+
 impl Road for TwoTrackProfile {
     /// Linear interpolation of the grid with the segment's slope; zero outside the grid.
     #[inline(always)]
     fn sample(&self, x: f64) -> TrackSample {
-        let n = self.left.len();
-        let u = (x - self.x0) / self.dx;
-        // `u.is_nan()` catches a NaN x, which every comparison would let through.
-        if u.is_nan() || u < 0.0 || n < 2 || u > (n - 1) as f64 {
+        let Some((i, w)) = segment(self.x0, self.dx, self.left.len(), x) else {
             return TrackSample::default();
-        }
-        let i = (u as usize).min(n - 2);
-        let w = u - i as f64;
+        };
         let inv = 1.0 / self.dx;
         let (l0, l1) = (self.left[i], self.left[i + 1]);
         let (r0, r1) = (self.right[i], self.right[i + 1]);
