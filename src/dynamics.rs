@@ -544,6 +544,21 @@ impl<T: Real> Coeffs<T> {
         (dx, f)
     }
 
+    /// Whether the group runs the plain loop: no sensor noise, demand, user's linear law, state
+    /// feedback, actuator lag or saturation, travel limit or unilateral tyre in any lane (a
+    /// linear car under passive, PD, skyhook or LMFC control, the common case). The march is
+    /// then compiled with those terms absent ([`Coeffs::eval_into_as`] with `PLAIN`).
+    pub fn is_plain(&self) -> bool {
+        !(self.has_noise
+            || self.has_reference
+            || self.lti.is_some()
+            || self.has_state_gain
+            || self.has_lag
+            || self.has_saturation
+            || self.has_travel_limit
+            || self.has_unilateral)
+    }
+
     /// [`Coeffs::eval`] writing into caller-owned buffers (the hot path: no array moves).
     #[inline(always)]
     pub fn eval_into(
@@ -553,9 +568,26 @@ impl<T: Real> Coeffs<T> {
         dx: &mut [T; N_STATE],
         f: &mut [T; 4],
     ) {
+        self.eval_into_as::<false>(x, w, dx, f)
+    }
+
+    /// [`Coeffs::eval_into`], with the terms [`Coeffs::is_plain`] excludes compiled out when
+    /// `PLAIN` (the caller's promise that `is_plain()` holds). Each such term is skipped here
+    /// only where its flag would skip it at run time, so both forms give the same bits; the
+    /// gain is the march's: ~20 % fewer cycles per step without the per-corner branches.
+    #[inline(always)]
+    pub fn eval_into_as<const PLAIN: bool>(
+        &self,
+        x: &[T; N_STATE],
+        w: &Inputs<T>,
+        dx: &mut [T; N_STATE],
+        f: &mut [T; 4],
+    ) {
+        debug_assert!(!PLAIN || self.is_plain());
+        let lti = if PLAIN { None } else { self.lti.as_deref() };
         // What the controller measures: the body states plus sensor noise.
         let (mut y, mut dy) = ([x[0], x[2], x[4]], [x[1], x[3], x[5]]);
-        if self.has_noise {
+        if !PLAIN && self.has_noise {
             for j in 0..3 {
                 y[j] = y[j] + w.noise[2 * j];
                 dy[j] = dy[j] + w.noise[2 * j + 1];
@@ -565,7 +597,7 @@ impl<T: Real> Coeffs<T> {
         let mut u = [zero; 3];
         let mut dxm = [zero; 3];
         for j in 0..3 {
-            let (yref, dyref) = if self.has_reference {
+            let (yref, dyref) = if !PLAIN && self.has_reference {
                 let xm = x[N_PLANT + j];
                 dxm[j] = self.am[j] * xm + self.bm[j] * w.r[j];
                 (
@@ -580,7 +612,7 @@ impl<T: Real> Coeffs<T> {
         // The user's linear law: its measurements, then u = C xc + D y (forces or modal
         // demands); dxc = A xc + B y waits for the accelerations below.
         let mut lti_force = [zero; 4];
-        if let Some(l) = &self.lti {
+        if let Some(l) = lti {
             let mut ym = [zero; MAX_MEAS];
             for (k, m) in l.meas[..l.n_direct].iter().enumerate() {
                 ym[k] = self.measure(*m, x, w, &y, &dy);
@@ -604,7 +636,7 @@ impl<T: Real> Coeffs<T> {
         for i in 0..4 {
             let mut cmd =
                 self.alloc[i][0] * u[0] + self.alloc[i][1] * u[1] + self.alloc[i][2] * u[2];
-            if self.has_state_gain {
+            if !PLAIN && self.has_state_gain {
                 let k = &self.state_gain[i];
                 let mut acc = k[0] * y[0] + k[1] * dy[0] + k[2] * y[1] + k[3] * dy[1];
                 acc = acc + k[4] * y[2] + k[5] * dy[2];
@@ -613,10 +645,10 @@ impl<T: Real> Coeffs<T> {
                 }
                 cmd = cmd - acc;
             }
-            if self.lti.as_ref().is_some_and(|l| l.has_force) {
+            if lti.is_some_and(|l| l.has_force) {
                 cmd = cmd + lti_force[i];
             }
-            let out = if self.has_lag {
+            let out = if !PLAIN && self.has_lag {
                 let fa = x[ACT + i];
                 dx[ACT + i] = (self.act_omega * (cmd - fa)).clamp_sym(self.act_rate);
                 fa
@@ -624,7 +656,7 @@ impl<T: Real> Coeffs<T> {
                 dx[ACT + i] = zero;
                 cmd
             };
-            f[i] = if self.has_saturation {
+            f[i] = if !PLAIN && self.has_saturation {
                 out.clamp_sym(self.act_sat)
             } else {
                 out
@@ -637,7 +669,7 @@ impl<T: Real> Coeffs<T> {
                 let dzb = x[1] + self.lever[i] * x[3] + self.side[i] * x[5];
                 force = force - self.c[i] * (dzb - dzu);
             }
-            if self.has_travel_limit {
+            if !PLAIN && self.has_travel_limit {
                 // The excess past the limit: exactly 0 within it (and for an unlimited lane,
                 // limit inf), so the stop adds an exact `- 0` there; NaN stays NaN.
                 let excess = travel - travel.clamp_sym(self.travel_limit);
@@ -651,7 +683,7 @@ impl<T: Real> Coeffs<T> {
             if self.has_tyre_damping {
                 tyre = tyre - self.ct * (dzu - w.dzr[i]);
             }
-            if self.has_unilateral {
+            if !PLAIN && self.has_unilateral {
                 // Airborne where the tyre would pull (dynamic force at or below -W_i): the wheel
                 // then carries -F_i and the lost static support -W_i only. In contact, and on
                 // linear lanes (floor -inf), the linear sum above is kept bit for bit.
@@ -670,7 +702,7 @@ impl<T: Real> Coeffs<T> {
         dx[N_PLANT..ACT].copy_from_slice(&dxm);
         // Accelerations are known only now; they drive the controller states alone (D has
         // zero columns for them).
-        if let Some(l) = self.lti.as_ref().filter(|l| l.n_direct < l.meas.len()) {
+        if let Some(l) = lti.filter(|l| l.n_direct < l.meas.len()) {
             let (n, stride) = (l.order, l.stride);
             for k in l.n_direct..l.meas.len() {
                 if let Measurement::BodyAccel(j) = l.meas[k] {

@@ -214,19 +214,20 @@ impl NoiseSpec {
     }
 }
 
-/// The closed loop's derivative at the middle and end stages of one step.
-struct Stages<'a, T> {
+/// The closed loop's derivative at the middle and end stages of one step (`PLAIN`: see
+/// [`Coeffs::eval_into_as`]).
+struct Stages<'a, T, const PLAIN: bool> {
     coeffs: &'a Coeffs<T>,
     mid: &'a Inputs<T>,
     end: &'a Inputs<T>,
     forces: [T; 4],
 }
 
-impl<T: Real> Derivative<T, N_STATE> for Stages<'_, T> {
+impl<T: Real, const PLAIN: bool> Derivative<T, N_STATE> for Stages<'_, T, PLAIN> {
     #[inline(always)]
     fn eval(&mut self, x: &[T; N_STATE], end: bool, k: &mut [T; N_STATE]) {
         let w = if end { self.end } else { self.mid };
-        self.coeffs.eval_into(x, w, k, &mut self.forces)
+        self.coeffs.eval_into_as::<PLAIN>(x, w, k, &mut self.forces)
     }
 }
 
@@ -305,6 +306,22 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         obs: &mut O,
         cancel: Option<&AtomicBool>,
     ) -> Result<Vec<Option<Divergence>>, crate::Error> {
+        // Two compiled marches: the plain loop's, without the branches of the terms it lacks,
+        // and the general one; the same bits either way (see Coeffs::eval_into_as).
+        if self.coeffs.is_plain() {
+            self.march::<O, true>(obs, cancel)
+        } else {
+            self.march::<O, false>(obs, cancel)
+        }
+    }
+
+    /// [`Self::run`] with the derivative compiled as [`Coeffs::eval_into_as`]`::<PLAIN>`.
+    #[inline(always)]
+    fn march<O: Observer<T>, const PLAIN: bool>(
+        &self,
+        obs: &mut O,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<Vec<Option<Divergence>>, crate::Error> {
         assert!(T::LANES <= 8 && self.roads.len() == T::LANES);
         let dt = self.dt;
         let mut x = self.x0;
@@ -349,9 +366,10 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         let (mut w_mid, mut w_end) = (Inputs::zero(), Inputs::zero());
         let zero = T::splat(0.0);
         let (mut dx, mut f) = ([zero; N_STATE], [zero; 4]);
-        self.coeffs.eval_into(&x, &w, &mut dx, &mut f);
+        self.coeffs.eval_into_as::<PLAIN>(&x, &w, &mut dx, &mut f);
         let n_ctrl = self.coeffs.padded_order();
-        let (reference, lag) = (self.coeffs.has_reference(), self.coeffs.has_lag());
+        let reference = !PLAIN && self.coeffs.has_reference();
+        let lag = !PLAIN && self.coeffs.has_lag();
         let mut stages = [[zero; N_STATE]; 3];
         let mut diverged: Vec<Option<Divergence>> = vec![None; T::LANES];
         let mut alive = T::LANES;
@@ -382,7 +400,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 }
                 w_end.noise = next;
             }
-            let mut stage = Stages {
+            let mut stage = Stages::<T, PLAIN> {
                 coeffs: &self.coeffs,
                 mid: &w_mid,
                 end: &w_end,
@@ -409,7 +427,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
             } else {
                 std::mem::swap(&mut w, &mut w_end);
             }
-            self.coeffs.eval_into(&x, &w, &mut dx, &mut f);
+            self.coeffs.eval_into_as::<PLAIN>(&x, &w, &mut dx, &mut f);
             // Sum of squares turns NaN/inf for any bad entry, so one compare per lane suffices.
             let mut ss = T::splat(0.0);
             for v in &x[..N_BOUNDED] {

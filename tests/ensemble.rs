@@ -119,6 +119,57 @@ fn interleaved_grid_equals_lane_by_lane_road() {
 }
 
 #[test]
+fn plain_march_equals_general_march() {
+    // compares with: the general march (every term behind its run-time flag), which a group
+    // takes as soon as one lane has a saturation or a travel limit. Limits that never bind
+    // (1e300 N, 1e6 m) add only exact zeros there, so every column but the ones they switch on
+    // must have the plain march's bits; on the paper car, a damped car and one with tyre
+    // damping (flags the plain march still reads at run time).
+    let limits = |name: &str| name.starts_with("saturation_") || name.starts_with("bump_stop_");
+    let names = metric_names();
+    let keep: Vec<usize> = (0..N_METRICS).filter(|&c| !limits(&names[c])).collect();
+    let paper = small_batch().vehicles[0];
+    let damped = damperx::Vehicle {
+        csf: 1500.0,
+        csr: 1400.0,
+        ..paper
+    };
+    let tyre_damped = damperx::Vehicle { ct: 300.0, ..paper };
+    for car in [paper, damped, tyre_damped] {
+        let plain = Batch {
+            vehicles: vec![car],
+            ..small_batch()
+        };
+        let mut saturating = plain.clone();
+        saturating.hardware.actuator.saturation = 1e300;
+        let limited = Batch {
+            vehicles: vec![damperx::Vehicle {
+                travel_limit: Some(1e6),
+                ..car
+            }],
+            ..plain.clone()
+        };
+        let want = run(&plain, 2);
+        for (what, b) in [
+            ("saturation 1e300 N", saturating),
+            ("travel limit 1e6 m", limited),
+        ] {
+            let got = run(&b, 2);
+            let cols = |rows: &[[f64; N_METRICS]]| -> Vec<[f64; N_METRICS]> {
+                rows.iter()
+                    .map(|r| std::array::from_fn(|c| if keep.contains(&c) { r[c] } else { 0.0 }))
+                    .collect()
+            };
+            assert_rows_identical(
+                &cols(&want.metrics),
+                &cols(&got.metrics),
+                &format!("ct {} csf {}: plain vs {what}", car.ct, car.csf),
+            );
+        }
+    }
+}
+
+#[test]
 fn chunk_equals_rows_of_whole() {
     let b = small_batch();
     let whole = run(&b, 2);
