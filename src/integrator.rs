@@ -417,17 +417,21 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                     _ => rk4_active_in_place(x, &dx, dt, Active::<N_CTRL> { reference, lag }, b, s),
                 }
             }
-            if self.reference.is_some() || self.noise.is_some() {
+            // The inputs at t: the end stage's, unless the demand's limit from the right or the
+            // next noise sample differs from them (read in place, not moved: a kilobyte).
+            let w_now = if self.reference.is_some() || self.noise.is_some() {
                 self.fill_inputs(t, false, &mut w);
                 if self.noise.is_some() {
                     noise = next;
                     w.noise = noise;
                     next = noise_lanes(&advance(false));
                 }
+                &w
             } else {
-                std::mem::swap(&mut w, &mut w_end);
-            }
-            self.coeffs.eval_into_as::<PLAIN>(&x, &w, &mut dx, &mut f);
+                &w_end
+            };
+            self.coeffs
+                .eval_into_as::<PLAIN>(&x, w_now, &mut dx, &mut f);
             // Sum of squares turns NaN/inf for any bad entry, so one compare per lane suffices.
             let mut ss = T::splat(0.0);
             for v in &x[..N_BOUNDED] {
@@ -447,7 +451,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 x: &x,
                 dx: &dx,
                 forces: &f,
-                w: &w,
+                w: w_now,
                 p: &self.coeffs,
             });
             if alive == 0 {

@@ -15,7 +15,7 @@ use rustfft::{Fft, FftPlanner};
 
 use super::coherency::Coherence;
 use super::profile::TwoTrackProfile;
-use super::rng::{normal_pair, road_rng};
+use super::rng::{road_rng, PolarNormals};
 use super::spec::Iso8608;
 use super::special::sinc;
 use crate::error::{Error, Result};
@@ -343,12 +343,13 @@ impl Iso8608Generator {
         out.left.clear();
         out.right.clear();
         let dn = out.spacing;
+        let mut normals = PolarNormals::new(&mut rng);
         for k in range {
             let n = (k as f64 + out.offset) * dn;
             // Both pairs are always drawn, in or out of the band, so the stream position of
             // line k never depends on the offset or the coherence.
-            let (a1, b1) = normal_pair(&mut rng);
-            let (a2, b2) = normal_pair(&mut rng);
+            let (a1, b1) = normals.pair();
+            let (a2, b2) = normals.pair();
             let amp = (spec.psd(n) * dn).sqrt();
             let l = Complex64::new(a1, b1) * amp;
             let r = if spec.coherence == Coherence::Identical {

@@ -49,6 +49,77 @@ pub(crate) fn normal_pair(rng: &mut ChaCha8Rng) -> (f64, f64) {
     }
 }
 
+/// Candidate pairs drawn per pass of [`PolarNormals`].
+const PASS: usize = 256;
+
+/// The successive [`normal_pair`]s of a generator: the same draws, so the same numbers bit for
+/// bit, but each stage run over a pass of candidates at once. One pair at a time is a chain of
+/// dependent latencies (the division and square root wait on the log, the next pair on the
+/// accept branch, which mispredicts on ~21 % of candidates); over a pass they overlap, and the
+/// accept test is a branch-free compaction. Up to a pass of candidates beyond the last pair
+/// taken is drawn from the stream and dropped, so use it where nothing else draws from the
+/// stream afterwards (a road's lines).
+pub(crate) struct PolarNormals<'a> {
+    rng: &'a mut ChaCha8Rng,
+    /// A pass's draws, its candidates inside the unit disc (u, v, s) and their logs: kept
+    /// here so that a pass does not zero them again.
+    raw: [u64; 2 * PASS],
+    kept: [(f64, f64, f64); PASS],
+    logs: [f64; PASS],
+    pairs: [(f64, f64); PASS],
+    len: usize,
+    next: usize,
+}
+
+impl<'a> PolarNormals<'a> {
+    pub(crate) fn new(rng: &'a mut ChaCha8Rng) -> Self {
+        PolarNormals {
+            rng,
+            raw: [0; 2 * PASS],
+            kept: [(0.0, 0.0, 0.0); PASS],
+            logs: [0.0; PASS],
+            pairs: [(0.0, 0.0); PASS],
+            len: 0,
+            next: 0,
+        }
+    }
+
+    /// The next pair, as [`normal_pair`] would return it.
+    #[inline]
+    pub(crate) fn pair(&mut self) -> (f64, f64) {
+        while self.next == self.len {
+            self.refill();
+        }
+        self.next += 1;
+        self.pairs[self.next - 1]
+    }
+
+    fn refill(&mut self) {
+        const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
+        let (raw, kept, logs) = (&mut self.raw, &mut self.kept, &mut self.logs);
+        for r in raw.iter_mut() {
+            *r = self.rng.next_u64();
+        }
+        let mut n = 0;
+        for c in raw.chunks_exact(2) {
+            // normal_pair's arithmetic, operation for operation.
+            let u = (c[0] >> 11) as f64 * SCALE * 2.0 - 1.0;
+            let v = (c[1] >> 11) as f64 * SCALE * 2.0 - 1.0;
+            let s = u * u + v * v;
+            kept[n] = (u, v, s);
+            n += usize::from(s > 0.0 && s < 1.0);
+        }
+        for (l, k) in logs[..n].iter_mut().zip(&kept[..n]) {
+            *l = k.2.ln();
+        }
+        for ((p, l), &(u, v, s)) in self.pairs.iter_mut().zip(&logs[..n]).zip(&kept[..n]) {
+            let f = (-2.0 * l / s).sqrt();
+            *p = (u * f, v * f);
+        }
+        (self.len, self.next) = (n, 0);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -98,6 +169,25 @@ mod tests {
         }
         // Neighbouring roads draw different numbers.
         assert_ne!(road_rng(5, 0).next_u64(), road_rng(5, 1).next_u64());
+    }
+
+    #[test]
+    fn pass_normals_are_the_polar_methods_pairs() {
+        // compares with: normal_pair called once per pair on a generator of the same stream,
+        // bit for bit, over several passes (after an offset draw, as lines_into makes).
+        let mut bulk = road_rng(99, 4);
+        let mut one = road_rng(99, 4);
+        assert_eq!(bulk.next_u64(), one.next_u64());
+        let mut normals = PolarNormals::new(&mut bulk);
+        for i in 0..3 * PASS + 5 {
+            let (a, b) = normals.pair();
+            let (x, y) = normal_pair(&mut one);
+            assert_eq!(
+                (a.to_bits(), b.to_bits()),
+                (x.to_bits(), y.to_bits()),
+                "pair {i}"
+            );
+        }
     }
 
     #[test]
