@@ -523,10 +523,17 @@ impl<T: Real> Coeffs<T> {
     /// `-W_i` (the wheel in the air), on a linear one whatever the spring gives.
     #[inline(always)]
     pub fn tyre_load(&self, x: &[T; N_STATE], w: &Inputs<T>) -> [T; 4] {
+        self.tyre_load_as(false, x, w)
+    }
+
+    /// [`Coeffs::tyre_load`]; `plain` is the promise that [`Coeffs::is_plain`] holds (no
+    /// unilateral tyre), which an inlined caller with a constant `plain` folds away.
+    #[inline(always)]
+    pub fn tyre_load_as(&self, plain: bool, x: &[T; N_STATE], w: &Inputs<T>) -> [T; 4] {
         let mut load = [x[0]; 4];
         for i in 0..4 {
             let p = self.linear_tyre(i, x, w);
-            load[i] = if self.has_unilateral {
+            load[i] = if !plain && self.has_unilateral {
                 p.max(self.tyre_floor[i])
             } else {
                 p

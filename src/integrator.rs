@@ -165,6 +165,9 @@ pub struct Divergence {
 /// forces and the inputs, with the coefficients that derived quantities need.
 #[derive(Clone, Copy)]
 pub struct Sample<'a, T> {
+    /// The march is the plain loop's ([`Coeffs::is_plain`]): observers may skip what it lacks.
+    /// A constant inside the march, so an inlined observer's checks of it fold away.
+    pub plain: bool,
     pub k: usize,
     pub t: f64,
     pub x: &'a [T; N_STATE],
@@ -374,6 +377,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         let mut diverged: Vec<Option<Divergence>> = vec![None; T::LANES];
         let mut alive = T::LANES;
         obs.observe(&Sample {
+            plain: PLAIN,
             k: 0,
             t: 0.0,
             x: &x,
@@ -446,6 +450,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 }
             }
             obs.observe(&Sample {
+                plain: PLAIN,
                 k: k + 1,
                 t,
                 x: &x,

@@ -401,7 +401,7 @@ impl<T: Real> Observer<T> for LaneMetrics<T> {
         // as an event of the measured window.
         let one = T::splat(1.0);
         let zero = T::splat(0.0);
-        let tyre = p.tyre_load(x, w);
+        let tyre = p.tyre_load_as(s.plain, x, w);
         for c in 0..4 {
             let air = self.neg_static[c].ge_select(tyre[c], one, zero);
             if measured {
@@ -437,7 +437,7 @@ impl<T: Real> Observer<T> for LaneMetrics<T> {
         }
         self.total_power_sum = self.total_power_sum + total;
         self.total_power_peak = self.total_power_peak.max(total.abs());
-        if p.has_travel_limit() {
+        if !s.plain && p.has_travel_limit() {
             let limit = p.travel_limit();
             for c in 0..4 {
                 self.stop_count[c] =
@@ -445,7 +445,7 @@ impl<T: Real> Observer<T> for LaneMetrics<T> {
             }
         }
         let limit = p.saturation();
-        if p.has_saturation() {
+        if !s.plain && p.has_saturation() {
             for c in 0..4 {
                 let at = forces[c].at_limit(limit);
                 // A new event where this sample saturates and the previous did not (run was 0).
