@@ -1,6 +1,7 @@
 //! The canonical ensemble of BENCHMARKS.md, for profiling: paper car, LMFC, class C, 20 m/s,
 //! dt = 1 ms, 10 s roads (+1 s warm-up). `cargo run --release --example canonical_batch --
-//! [n_roads] [lanes] [threads]`.
+//! [n_roads] [lanes] [threads]`; `FLAT=1` on a flat road, `SMALL=<calls>` that many one-road
+//! 0.1 s calls instead (the small-call case of `benches/bench_small.py`).
 
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::time::Instant;
@@ -43,6 +44,27 @@ fn main() {
         lanes,
         hardware: Default::default(),
     };
+    if let Ok(calls) = std::env::var("SMALL") {
+        // The small-call case of bench_small.py: `calls` one-road 0.1 s batches, as
+        // damperx.batch runs them (run_on_threads, default threads).
+        let small = Batch {
+            n_roads: 1,
+            duration: 0.1,
+            ..batch
+        };
+        let calls: usize = calls.parse().unwrap_or(1000);
+        let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
+        let t0 = Instant::now();
+        for _ in 0..calls {
+            damperx::ensemble::run_on_threads(&small, None, &done, &cancel).unwrap();
+        }
+        let s = t0.elapsed().as_secs_f64();
+        println!(
+            "{calls} one-road 0.1 s calls: {:.1} us per call",
+            s / calls as f64 * 1e6
+        );
+        return;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
