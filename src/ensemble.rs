@@ -391,6 +391,27 @@ impl<T> Observer<T> for Nothing {
     fn observe(&mut self, _: &Sample<'_, T>) {}
 }
 
+/// One road's lines and profile ([`Iso8608Generator::generate_into`]) as a
+/// [`crate::simd::Task`], so its scalar loops are compiled for the kernel's instruction set.
+struct Generate<'a> {
+    gen: &'a mut Iso8608Generator,
+    seed: u64,
+    index: u64,
+    x: (f64, f64),
+    lines: &'a mut RoadLines,
+    out: &'a mut TwoTrackProfile,
+}
+
+impl crate::simd::Task for Generate<'_> {
+    type Output = Result<()>;
+    #[inline(always)]
+    fn run(self) -> Result<()> {
+        let (lo, hi) = self.x;
+        self.gen
+            .generate_into(self.seed, self.index, lo, hi, self.lines, self.out)
+    }
+}
+
 /// One lane group's march as a [`crate::simd::Task`], so it runs on the lane type's
 /// instruction set.
 struct March<'a, 'r, T, O>(
@@ -644,13 +665,19 @@ impl Batch {
         let speed = *pick(&self.speeds, road);
         let wheelbase = pick(&self.vehicles, road).wheelbase();
         let t_end = self.n_steps()? as f64 * self.dt;
-        gen.generate_into(
-            self.seed,
-            self.first_road + road as u64,
-            -wheelbase,
-            speed * t_end,
-            lines,
-            out,
+        // On the kernel's instruction set: the same IEEE operations, never contracted, so the
+        // same bits, and ~3 % faster on the canonical case (AVX2 against the x86-64 baseline).
+        let path = crate::simd::active().unwrap_or(crate::simd::Simd::Sse2);
+        crate::simd::run_on(
+            path,
+            Generate {
+                gen,
+                seed: self.seed,
+                index: self.first_road + road as u64,
+                x: (-wheelbase, speed * t_end),
+                lines,
+                out,
+            },
         )?;
         let fade = 0.5 * speed * self.warmup;
         if start == Start::Rest {

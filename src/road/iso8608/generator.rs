@@ -331,6 +331,7 @@ impl Iso8608Generator {
 
     /// Draws the lines of road `road_index` of master `seed` into `out` (see the module docs
     /// for the order of the draws).
+    #[inline(always)]
     pub fn lines_into(&self, seed: u64, road_index: u64, out: &mut RoadLines) {
         let road = &self.road;
         let spec = &road.spec;
@@ -366,6 +367,7 @@ impl Iso8608Generator {
 
     /// Synthesises `lines` onto the grid points `j dx` covering `[x_lo, x_hi]` (one point
     /// beyond each end), into `out`.
+    #[inline(always)]
     pub fn synthesize_into(
         &mut self,
         lines: &RoadLines,
@@ -454,6 +456,7 @@ impl Iso8608Generator {
     }
 
     /// Lines and grid of road `road_index` of master `seed` over `[x_lo, x_hi]`.
+    #[inline(always)]
     pub fn generate_into(
         &mut self,
         seed: u64,

@@ -94,6 +94,7 @@ impl<'a> PolarNormals<'a> {
         self.pairs[self.next - 1]
     }
 
+    #[inline(always)]
     fn refill(&mut self) {
         const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
         let (raw, kept, logs) = (&mut self.raw, &mut self.kept, &mut self.logs);
