@@ -18,6 +18,7 @@ use crate::error::{check_non_negative, check_positive, Error, Result};
 use crate::integrator::{Divergence, LaneRun, NoiseSpec, Observer, Sample};
 use crate::lanes::{f64x2, Real};
 use crate::linear::{check_bump_stop_step, check_step};
+use crate::memo::memo;
 use crate::metrics::{LaneMetrics, MetricSettings, G, N_METRICS};
 use crate::road::iso8608::{Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
 use crate::road::{AnyRoad, LaneGrid, LaneRoad};
@@ -237,37 +238,17 @@ impl std::ops::DerefMut for Pooled {
     }
 }
 
-/// Remembers the last few results of `f(key)` in `cache` (most recent first): the set-up that
-/// depends only on (car, controller, actuator[, dt]) — eigenvalue checks, the modal model of
-/// the stationary start — is then paid once per pair, not again by every call of an
-/// optimisation loop or every thread of a batch. The values are those `f` returns, so results
-/// are unchanged.
-fn memo<K: PartialEq, V: Clone>(cache: &Mutex<Vec<(K, V)>>, key: K, f: impl FnOnce() -> V) -> V {
-    const KEEP: usize = 32;
-    if let Some(v) = {
-        let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
-        c.iter().position(|(k, _)| *k == key).map(|i| {
-            let hit = c.remove(i);
-            let v = hit.1.clone();
-            c.insert(0, hit);
-            v
-        })
-    } {
-        return v;
-    }
-    let v = f();
-    let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
-    c.insert(0, (key, v.clone()));
-    c.truncate(KEEP);
-    v
-}
+/// How many (car, controller, actuator[, dt]) set-ups are remembered ([`memo`]): the
+/// eigenvalue checks and the modal model of the stationary start are then paid once per pair,
+/// not again by every call of an optimisation loop or every thread of a batch.
+const KEEP_PAIRS: usize = 32;
 
 type PairKey = (Vehicle, Controller, Actuator);
 
 /// [`StationaryResponse::new`], remembered per (vehicle, controller, actuator).
 fn stationary_response(v: &Vehicle, c: &Controller, a: &Actuator) -> Result<StationaryResponse> {
     static CACHE: Mutex<Vec<(PairKey, Result<StationaryResponse>)>> = Mutex::new(Vec::new());
-    memo(&CACHE, (*v, c.clone(), *a), || {
+    memo(&CACHE, KEEP_PAIRS, (*v, c.clone(), *a), || {
         StationaryResponse::new(v, c, a)
     })
 }
@@ -279,6 +260,7 @@ fn pair_checks(v: &Vehicle, c: &Controller, a: &Actuator, dt: f64, stationary: b
     static CACHE: Mutex<Checks> = Mutex::new(Vec::new());
     memo(
         &CACHE,
+        KEEP_PAIRS,
         ((*v, c.clone(), *a), dt.to_bits(), stationary),
         || {
             c.validate()?;
@@ -667,9 +649,8 @@ impl Batch {
         let t_end = self.n_steps()? as f64 * self.dt;
         // On the kernel's instruction set: the same IEEE operations, never contracted, so the
         // same bits, and ~3 % faster on the canonical case (AVX2 against the x86-64 baseline).
-        let path = crate::simd::active().unwrap_or(crate::simd::Simd::Sse2);
         crate::simd::run_on(
-            path,
+            crate::simd::active_or_baseline(),
             Generate {
                 gen,
                 seed: self.seed,

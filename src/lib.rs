@@ -16,6 +16,7 @@ pub mod error;
 pub mod integrator;
 pub mod lanes;
 pub mod linear;
+mod memo;
 pub mod metrics;
 pub mod road;
 pub mod run;

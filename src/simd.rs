@@ -147,6 +147,12 @@ pub fn active() -> Result<Simd> {
     }
 }
 
+/// [`active`], or the SSE2 baseline where it errs (a `DAMPERX_SIMD` naming no path this CPU
+/// has): for work that needs some path and whose errors the batch reports elsewhere.
+pub fn active_or_baseline() -> Simd {
+    active().unwrap_or(Simd::Sse2)
+}
+
 /// Runs `f` with batches started on this thread forced onto path `s` (an error if the CPU
 /// lacks it). The batch resolves its path once on the calling thread, so its rayon workers
 /// follow.

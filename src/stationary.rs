@@ -413,7 +413,7 @@ struct ModalSum<'a, I, F> {
 
 impl<I: Iterator<Item = (f64, C, C)>, F: Fn(f64, C, C) -> [C; 4]> ModalSum<'_, I, F> {
     fn run_on_best(self) -> Vec<C> {
-        self.run_on(crate::simd::active().unwrap_or(crate::simd::Simd::Sse2))
+        self.run_on(crate::simd::active_or_baseline())
     }
 
     fn run_on(self, s: crate::simd::Simd) -> Vec<C> {

@@ -222,25 +222,14 @@ pub struct WeightingFilter {
 /// batch call would otherwise pay three times (Wk, We, Wf), most of a one-road call's cost. A
 /// short list, most recent first: a process uses a few sample intervals.
 fn designed(w: Weighting, dt: f64) -> Vec<Biquad> {
-    type Designs = Vec<(Weighting, u64, Vec<Biquad>)>;
+    type Designs = Vec<((Weighting, u64), Vec<Biquad>)>;
     static DESIGNS: std::sync::Mutex<Designs> = std::sync::Mutex::new(Vec::new());
-    const KEEP: usize = 16;
-    let mut designs = DESIGNS.lock().unwrap_or_else(|e| e.into_inner());
-    let key = dt.to_bits();
-    if let Some(i) = designs.iter().position(|d| d.0 == w && d.1 == key) {
-        let hit = designs.remove(i);
-        let out = hit.2.clone();
-        designs.insert(0, hit);
-        return out;
-    }
-    let sections: Vec<Biquad> = w
-        .sections()
-        .iter()
-        .map(|s| Biquad::design(s, 2.0 * PI * w.params().f2, dt))
-        .collect();
-    designs.insert(0, (w, key, sections.clone()));
-    designs.truncate(KEEP);
-    sections
+    crate::memo::memo(&DESIGNS, 16, (w, dt.to_bits()), || {
+        w.sections()
+            .iter()
+            .map(|s| Biquad::design(s, 2.0 * PI * w.params().f2, dt))
+            .collect()
+    })
 }
 
 impl WeightingFilter {
@@ -376,24 +365,25 @@ mod tests {
     fn remembered_designs_are_the_designs_of_their_own_dt() {
         // compares with: Biquad::design called directly (no cache) for each (weighting, dt),
         // coefficient bits, with designs of other intervals interleaved so a wrong key shows.
-        let direct = |w: Weighting, dt: f64| -> Vec<[u64; 5]> {
-            w.sections()
+        let bits = |sections: &[Biquad]| -> Vec<[u64; 5]> {
+            sections
                 .iter()
-                .map(|s| Biquad::design(s, 2.0 * PI * w.params().f2, dt))
                 .map(|b| [b.b[0], b.b[1], b.b[2], b.a[0], b.a[1]].map(f64::to_bits))
                 .collect()
         };
-        let bits = |f: &WeightingFilter| -> Vec<[u64; 5]> {
-            f.sections
+        let direct = |w: Weighting, dt: f64| -> Vec<[u64; 5]> {
+            let s: Vec<Biquad> = w
+                .sections()
                 .iter()
-                .map(|b| [b.b[0], b.b[1], b.b[2], b.a[0], b.a[1]].map(f64::to_bits))
-                .collect()
+                .map(|s| Biquad::design(s, 2.0 * PI * w.params().f2, dt))
+                .collect();
+            bits(&s)
         };
         for _ in 0..2 {
             for dt in [1e-3, 2e-3, 5e-4, 1e-3 * (1.0 + f64::EPSILON)] {
                 for w in [Weighting::Wk, Weighting::Wd, Weighting::We, Weighting::Wf] {
                     let mut f = WeightingFilter::new(w, dt).unwrap();
-                    assert_eq!(bits(&f), direct(w, dt), "{w} at dt {dt:e}");
+                    assert_eq!(bits(&f.sections), direct(w, dt), "{w} at dt {dt:e}");
                     // At rest, though the first round's filters were used.
                     assert!(f.sections.iter().all(|b| b.s1 == 0.0 && b.s2 == 0.0));
                     f.step(1.0);

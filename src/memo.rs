@@ -1,0 +1,31 @@
+//! Remembered set-up: the last few results of a pure, costly function of a small key, kept
+//! process-wide so that a loop of calls (an optimisation, a sweep, the threads of one batch)
+//! pays each one once. The values are those the function returns, so no result changes.
+
+use std::sync::Mutex;
+
+/// Remembers the last `keep` results of `f(key)` in `cache` (most recent first). The lock is
+/// not held while `f` runs, so `f` may itself use another cache.
+pub(crate) fn memo<K: PartialEq, V: Clone>(
+    cache: &Mutex<Vec<(K, V)>>,
+    keep: usize,
+    key: K,
+    f: impl FnOnce() -> V,
+) -> V {
+    if let Some(v) = {
+        let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
+        c.iter().position(|(k, _)| *k == key).map(|i| {
+            let hit = c.remove(i);
+            let v = hit.1.clone();
+            c.insert(0, hit);
+            v
+        })
+    } {
+        return v;
+    }
+    let v = f();
+    let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
+    c.insert(0, (key, v.clone()));
+    c.truncate(keep);
+    v
+}
