@@ -20,7 +20,7 @@ use crate::lanes::{f64x2, Real};
 use crate::linear::{check_bump_stop_step, check_step};
 use crate::memo::memo;
 use crate::metrics::{LaneMetrics, MetricSettings, G, N_METRICS};
-use crate::road::iso8608::{Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
+use crate::road::iso8608::{kept, Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
 use crate::road::{AnyRoad, LaneGrid, LaneRoad};
 use crate::run::Traces;
 use crate::stationary::{slowest_mode, SlowestMode, Start, StationaryResponse};
@@ -200,9 +200,11 @@ const SPARE_COUNT: usize = 8;
 const SPARE_BYTES: usize = 4 << 20;
 
 /// Frees the buffers finished calls keep for the next call (at most `SPARE_COUNT` x
-/// `SPARE_BYTES`); the next call allocates new ones. Results are the same either way.
+/// `SPARE_BYTES`) and the roads small batches kept ([`kept`]); the next call allocates and
+/// generates them anew. Results are the same either way.
 pub fn release_buffers() {
     SPARE.lock().unwrap_or_else(|e| e.into_inner()).clear();
+    kept::forget();
 }
 
 /// A scratch that goes back to [`SPARE`] when dropped (if small enough to keep).
@@ -373,27 +375,6 @@ impl<T> Observer<T> for Nothing {
     fn observe(&mut self, _: &Sample<'_, T>) {}
 }
 
-/// One road's lines and profile ([`Iso8608Generator::generate_into`]) as a
-/// [`crate::simd::Task`], so its scalar loops are compiled for the kernel's instruction set.
-struct Generate<'a> {
-    gen: &'a mut Iso8608Generator,
-    seed: u64,
-    index: u64,
-    x: (f64, f64),
-    lines: &'a mut RoadLines,
-    out: &'a mut TwoTrackProfile,
-}
-
-impl crate::simd::Task for Generate<'_> {
-    type Output = Result<()>;
-    #[inline(always)]
-    fn run(self) -> Result<()> {
-        let (lo, hi) = self.x;
-        self.gen
-            .generate_into(self.seed, self.index, lo, hi, self.lines, self.out)
-    }
-}
-
 /// One lane group's march as a [`crate::simd::Task`], so it runs on the lane type's
 /// instruction set.
 struct March<'a, 'r, T, O>(
@@ -484,7 +465,6 @@ impl Batch {
                 crate::road::check_band_resolved(road, v, self.dt)?;
             }
         }
-        let limit = crate::run::available_memory();
         // Each row is held once: the engine writes it in place, and the binding's numpy array
         // and the caller's DataFrame take that buffer over (no copy); a road's divergence
         // and traces slots are a few words more.
@@ -492,7 +472,7 @@ impl Batch {
             + std::mem::size_of::<Option<Divergence>>()
             + std::mem::size_of::<Vec<f64>>()) as u64;
         let rows = (self.n_roads as u64).saturating_mul(row_bytes);
-        if rows > limit {
+        if let Some(limit) = crate::run::over_available(rows) {
             return Err(Error::TooLarge {
                 what: format!("a batch of {} roads' metrics", self.n_roads),
                 bytes: rows,
@@ -508,7 +488,7 @@ impl Batch {
                 .saturating_mul(width as u64)
                 .saturating_mul(8)
                 .saturating_mul(self.n_roads as u64);
-            if bytes.saturating_add(rows) > limit {
+            if let Some(limit) = crate::run::over_available(bytes.saturating_add(rows)) {
                 return Err(Error::TooLarge {
                     what: format!(
                         "recording {width} values x {n_rec} samples for each of {} roads",
@@ -647,18 +627,16 @@ impl Batch {
         let speed = *pick(&self.speeds, road);
         let wheelbase = pick(&self.vehicles, road).wheelbase();
         let t_end = self.n_steps()? as f64 * self.dt;
-        // On the kernel's instruction set: the same IEEE operations, never contracted, so the
-        // same bits, and ~3 % faster on the canonical case (AVX2 against the x86-64 baseline).
-        crate::simd::run_on(
-            crate::simd::active_or_baseline(),
-            Generate {
-                gen,
-                seed: self.seed,
-                index: self.first_road + road as u64,
-                x: (-wheelbase, speed * t_end),
-                lines,
-                out,
-            },
+        // A small batch keeps its roads for the next call that drives them (an optimisation
+        // loop, a study with common random numbers), and any batch reuses a kept one.
+        kept::generate_into(
+            gen,
+            self.seed,
+            self.first_road + road as u64,
+            (-wheelbase, speed * t_end),
+            self.n_roads <= kept::KEEP,
+            lines,
+            out,
         )?;
         let fade = 0.5 * speed * self.warmup;
         if start == Start::Rest {

@@ -62,6 +62,19 @@ impl Timing {
     }
 }
 
+/// Requests this small are not checked against the OS: a machine that runs damperx has them,
+/// and asking (reading `/proc/meminfo`) costs ~20 us, a tenth of a one-road batch.
+const ALWAYS_AVAILABLE: u64 = 64 << 20;
+
+/// The limit ([`available_memory`]) that `bytes` would exceed, if it would.
+pub fn over_available(bytes: u64) -> Option<u64> {
+    if bytes <= ALWAYS_AVAILABLE {
+        return None;
+    }
+    let limit = available_memory();
+    (bytes > limit).then_some(limit)
+}
+
 /// Memory the traces of a run may take: what the OS reports available, less a margin.
 pub fn available_memory() -> u64 {
     let from_proc = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {

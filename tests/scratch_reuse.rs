@@ -57,3 +57,51 @@ fn a_reused_scratch_gives_the_bits_of_a_fresh_one() {
     assert!(bits(&b, 1) == fresh, "after a longer, wider call");
     assert!(bits(&b, 2) == fresh, "on 2 threads");
 }
+
+#[test]
+fn a_kept_road_gives_the_bits_of_a_generated_one() {
+    // Compared with calls whose roads are generated (synthesised by FFT), not copied from the
+    // roads earlier small calls kept (`damperx::road::iso8608::kept`): `release_buffers` drops
+    // the kept roads first. In between, calls keep the same roads over longer stretches (a
+    // longer duration, a start from rest), so the later calls read slices of them.
+    let short = Batch {
+        seed: 11,
+        n_roads: 4,
+        duration: 0.5,
+        // A road model the other test of this binary does not use.
+        ..common::paper_lmfc(common::iso8608(RoadClass::C, 1111.0))
+    };
+    let mut slower = short.clone();
+    slower.speeds = vec![15.0];
+    let mut wide = short.clone();
+    wide.n_roads = damperx::road::iso8608::kept::KEEP + 3;
+    let mut longer = short.clone();
+    longer.duration = 3.0;
+    let generated: Vec<Vec<u64>> = [&short, &slower, &wide]
+        .iter()
+        .map(|b| {
+            release_buffers();
+            bits(b, 1)
+        })
+        .collect();
+    release_buffers();
+    bits(&longer, 1);
+    assert!(
+        bits(&short, 1) == generated[0],
+        "a slice of the longer call's roads"
+    );
+    assert!(
+        bits(&slower, 2) == generated[1],
+        "at another speed, on 2 threads"
+    );
+    assert!(
+        bits(&wide, 2) == generated[2],
+        "a call wider than the roads kept"
+    );
+    longer.start = Start::Rest;
+    bits(&longer, 1);
+    assert!(
+        bits(&short, 1) == generated[0],
+        "after a start from rest (its roads fade in)"
+    );
+}

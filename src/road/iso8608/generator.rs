@@ -365,16 +365,9 @@ impl Iso8608Generator {
         }
     }
 
-    /// Synthesises `lines` onto the grid points `j dx` covering `[x_lo, x_hi]` (one point
-    /// beyond each end), into `out`.
-    #[inline(always)]
-    pub fn synthesize_into(
-        &mut self,
-        lines: &RoadLines,
-        x_lo: f64,
-        x_hi: f64,
-        out: &mut TwoTrackProfile,
-    ) -> Result<()> {
+    /// The grid indices `j_lo..=j_hi` of the points `j dx` that [`Self::synthesize_into`]
+    /// puts on `[x_lo, x_hi]`: one point beyond each end.
+    pub fn stretch(&self, x_lo: f64, x_hi: f64) -> Result<(i64, i64)> {
         if !(x_lo.is_finite() && x_hi.is_finite() && x_hi > x_lo) {
             return Err(Error::invalid(
                 "x_hi",
@@ -393,6 +386,21 @@ impl Iso8608Generator {
                 format!("a stretch of at most {MAX_SAMPLES} grid points (dx = {dx} m)"),
             ));
         }
+        Ok((j_lo, j_hi))
+    }
+
+    /// Synthesises `lines` onto the grid points `j dx` covering `[x_lo, x_hi]` (one point
+    /// beyond each end, [`Self::stretch`]), into `out`.
+    #[inline(always)]
+    pub fn synthesize_into(
+        &mut self,
+        lines: &RoadLines,
+        x_lo: f64,
+        x_hi: f64,
+        out: &mut TwoTrackProfile,
+    ) -> Result<()> {
+        let (j_lo, j_hi) = self.stretch(x_lo, x_hi)?;
+        let dx = self.dx;
         let n = self.n_grid;
         let zero = Complex64::new(0.0, 0.0);
         let identical = self.road.spec.coherence == Coherence::Identical;
