@@ -9,7 +9,10 @@ Usage::
 
 Every call after the first reuses what depends only on (car, controller, actuator, dt, road
 definition): the road's FFT plan and coherency table, the eigenvalue checks, the stationary
-start's modal model and the thread pool; the first call (in the same process) pays them.
+start's modal model and the thread pool; the first call (in the same process) pays them. A
+batch of at most 32 roads also keeps its roads (lines, grid and stationary-start inputs) for
+the next call on the same roads, so the one-road call is timed both on the same road (an
+optimisation loop's case) and on a new road every call.
 """
 
 from __future__ import annotations
@@ -52,12 +55,24 @@ def main() -> None:
                                                   threads=threads, progress=False), args.calls)
             print(f"1 road x 0.1 s, {label}, threads={threads}: {lo:.2f} ms min, "
                   f"{med:.2f} ms median")
+    # Each call on a road no call drove before: the road is generated, not copied.
+    fresh = iter(range(1000, 1000 + 10 * args.calls))
+    lo, med = timed(lambda: damperx.batch(car, ctrl, random, n_roads=1, duration=0.1,
+                                          first_road=next(fresh), progress=False), args.calls)
+    print(f"1 road x 0.1 s, ISO 8608 C, a new road every call: {lo:.2f} ms min, "
+          f"{med:.2f} ms median")
     t = time.perf_counter()
     ctrls = [damperx.LMFC(kp=18.0 + 4.0 * i / args.points) for i in range(args.points)]
     for i, c in enumerate(ctrls):
         damperx.batch(car, c, random, n_roads=args.roads, duration=1.0, first_road=i * args.roads,
                       progress=False)
     loop = time.perf_counter() - t
+    # An optimisation loop: every design on the same roads (common random numbers), which
+    # small batches keep (road::iso8608::kept) with their stationary-start inputs.
+    t = time.perf_counter()
+    for c in ctrls:
+        damperx.batch(car, c, random, n_roads=args.roads, duration=1.0, progress=False)
+    same = time.perf_counter() - t
     t = time.perf_counter()
     damperx.batch(car, ctrl, random, n_roads=args.points * args.roads, duration=1.0,
                   progress=False)
@@ -66,6 +81,8 @@ def main() -> None:
     print(f"{args.points} points x {args.roads} roads x 1 s, one call per point (each a new "
           f"controller): {loop:.2f} s; one call of {rs} roads x 1 s: {one:.2f} s; ratio "
           f"{loop / one:.2f} (target <= 2)")
+    print(f"the same points, every one on roads 0..{args.roads - 1} (an optimisation loop): "
+          f"{same:.2f} s, ratio {same / one:.2f}")
     # The same points as a damperx.sweep (in-process): the driver packs many points' roads into
     # each native call (per-road controllers), so its fixed costs are per chunk, not per point.
     kps = [18.0 + 4.0 * i / args.points for i in range(args.points)]
@@ -76,6 +93,13 @@ def main() -> None:
     swept = time.perf_counter() - t
     print(f"the same {args.points} points as one damperx.sweep: {swept:.2f} s; ratio to one "
           f"batch call {swept / one:.2f} (target <= 2)")
+    t = time.perf_counter()
+    damperx.sweep({"vehicle": car, "controller": ctrl, "road": random,
+                   "run": {"duration": 1.0, "n_roads": args.roads, "seed": 0}},
+                  axes={"controller.kp": kps}, progress=False)
+    crn = time.perf_counter() - t
+    print(f"the same sweep with common random numbers (its default): {crn:.2f} s; ratio "
+          f"{crn / one:.2f}")
 
 
 if __name__ == "__main__":

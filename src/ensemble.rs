@@ -7,7 +7,7 @@
 //! width or chunking, and `replay(i)` reproduces row i exactly.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
@@ -23,7 +23,7 @@ use crate::metrics::{LaneMetrics, MetricSettings, G, N_METRICS};
 use crate::road::iso8608::{kept, Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
 use crate::road::{AnyRoad, LaneGrid, LaneRoad};
 use crate::run::Traces;
-use crate::stationary::{slowest_mode, SlowestMode, Start, StationaryResponse};
+use crate::stationary::{slowest_mode, LineInputs, SlowestMode, Start, StationaryResponse};
 use crate::vehicle::{Vehicle, N_PLANT};
 
 /// The road every run of a batch drives: a random ISO 8608 road per run, or one fixed road.
@@ -200,11 +200,15 @@ const SPARE_COUNT: usize = 8;
 const SPARE_BYTES: usize = 4 << 20;
 
 /// Frees the buffers finished calls keep for the next call (at most `SPARE_COUNT` x
-/// `SPARE_BYTES`) and the roads small batches kept ([`kept`]); the next call allocates and
-/// generates them anew. Results are the same either way.
+/// `SPARE_BYTES`), the roads small batches kept ([`kept`]) and their stationary-start inputs;
+/// the next call allocates and computes them anew. Results are the same either way.
 pub fn release_buffers() {
     SPARE.lock().unwrap_or_else(|e| e.into_inner()).clear();
     kept::forget();
+    KEPT_INPUTS
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .clear();
 }
 
 /// A scratch that goes back to [`SPARE`] when dropped (if small enough to keep).
@@ -238,6 +242,17 @@ impl std::ops::DerefMut for Pooled {
             .as_mut()
             .expect("a pooled scratch is present until dropped")
     }
+}
+
+/// The stationary start's [`LineInputs`] of the [`kept`] roads, per
+/// (road, seed, road number, wheelbase bits): the next call on the same road and car (an
+/// optimisation loop's next design) pays no per-line sines. At most [`kept::KEEP`] of them
+/// (~200 kB each on the default road).
+type InputsKey = (RandomRoad, u64, u64, u64);
+static KEPT_INPUTS: Mutex<Vec<(InputsKey, Arc<LineInputs>)>> = Mutex::new(Vec::new());
+
+fn kept_line_inputs(key: InputsKey, f: impl FnOnce() -> LineInputs) -> Arc<LineInputs> {
+    memo(&KEPT_INPUTS, kept::KEEP, key, || Arc::new(f()))
 }
 
 /// How many (car, controller, actuator[, dt]) set-ups are remembered ([`memo`]): the
@@ -614,8 +629,14 @@ impl Batch {
             .fold(0.0, f64::max))
     }
 
+    /// Whether this batch keeps its roads for the next call ([`kept`]): a small one does.
+    fn keeps_roads(&self) -> bool {
+        self.n_roads <= kept::KEEP
+    }
+
     /// Generates road i's grid over the stretch its car drives (and its lines into
-    /// `lines`); started from rest, the road fades in from x = 0.
+    /// `lines`); started from rest, the road fades in from x = 0. Returns whether the road is
+    /// one of the [`kept`] roads.
     fn fill_profile(
         &self,
         gen: &mut Iso8608Generator,
@@ -623,18 +644,18 @@ impl Batch {
         start: Start,
         lines: &mut RoadLines,
         out: &mut TwoTrackProfile,
-    ) -> Result<()> {
+    ) -> Result<bool> {
         let speed = *pick(&self.speeds, road);
         let wheelbase = pick(&self.vehicles, road).wheelbase();
         let t_end = self.n_steps()? as f64 * self.dt;
         // A small batch keeps its roads for the next call that drives them (an optimisation
         // loop, a study with common random numbers), and any batch reuses a kept one.
-        kept::generate_into(
+        let kept = kept::generate_into(
             gen,
             self.seed,
             self.first_road + road as u64,
             (-wheelbase, speed * t_end),
-            self.n_roads <= kept::KEEP,
+            self.keeps_roads(),
             lines,
             out,
         )?;
@@ -653,7 +674,7 @@ impl Batch {
                 *r *= w;
             }
         }
-        Ok(())
+        Ok(kept)
     }
 
     /// Runs one lane group: roads `ids` (padded with repeats to the lane width), written to
@@ -685,13 +706,25 @@ impl Batch {
                 let (v, c) = (pick(&self.vehicles, road), pick(&self.controllers, road));
                 let start = self.start_given(|| scratch.response(v, c, &self.hardware).is_ok());
                 let mut lines = std::mem::take(&mut scratch.lines);
-                let mut filled =
+                let filled =
                     self.fill_profile(&mut gen, road, start, &mut lines, &mut scratch.profiles[l]);
+                let kept_road = *filled.as_ref().unwrap_or(&false);
+                let mut filled = filled.map(|_| ());
                 if filled.is_ok() && start == Start::Stationary {
                     let speed = *pick(&self.speeds, road);
                     filled = match scratch.response(v, c, &self.hardware) {
                         Ok(resp) => {
-                            x0[l] = resp.state_for_lines(&lines, Some(dx), speed, v.wheelbase());
+                            let wheelbase = v.wheelbase();
+                            x0[l] = if kept_road {
+                                let index = self.first_road + road as u64;
+                                let key = (*gen.road(), self.seed, index, wheelbase.to_bits());
+                                let inputs = kept_line_inputs(key, || {
+                                    LineInputs::new(&lines, Some(dx), wheelbase)
+                                });
+                                resp.state_for_inputs(&inputs, speed)
+                            } else {
+                                resp.state_for_lines(&lines, Some(dx), speed, wheelbase)
+                            };
                             Ok(())
                         }
                         Err(e) => Err(e.clone()),

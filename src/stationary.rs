@@ -319,17 +319,13 @@ impl StationaryResponse {
         speed: f64,
         wheelbase: f64,
     ) -> [f64; N_STATE] {
-        let it = (0..lines.left.len())
-            .filter(|&i| lines.left[i] != C::new(0.0, 0.0) || lines.right[i] != C::new(0.0, 0.0))
-            .map(|i| {
-                let n = lines.wavenumber(i);
-                let g = grid_dx.map_or(1.0, |dx| {
-                    let s = sinc(n * dx);
-                    s * s
-                });
-                (n, lines.left[i] * g, lines.right[i] * g)
-            });
-        self.state_for(it, speed, wheelbase)
+        self.state_for(line_inputs(lines, grid_dx, wheelbase), speed)
+    }
+
+    /// [`Self::state_for_lines`] from the lines' [`LineInputs`], computed once for a road
+    /// that several runs start on: the same bits.
+    pub fn state_for_inputs(&self, inputs: &LineInputs, speed: f64) -> [f64; N_STATE] {
+        self.state_for(inputs.inputs.iter().copied(), speed)
     }
 
     /// The steady state at t = 0 on a sine road (the road is evaluated exactly).
@@ -337,31 +333,21 @@ impl StationaryResponse {
         // A sin(theta) = Re(-i A e^{i theta}); the right track lags by the phase.
         let z = C::new(0.0, -road.amplitude);
         let lag = C::from_polar(1.0, -road.phase_deg.to_radians());
-        let line = (1.0 / road.wavelength, z, z * lag);
-        self.state_for(std::iter::once(line), speed, wheelbase)
+        let n = 1.0 / road.wavelength;
+        let line = (n, corners(n, z, z * lag, wheelbase));
+        self.state_for(std::iter::once(line), speed)
     }
 
-    /// `Re sum (i w I - A)^-1 B u(w)` over lines `(n, Z_left, Z_right)` (see the module docs).
-    fn state_for(
-        &self,
-        lines: impl Iterator<Item = (f64, C, C)>,
-        speed: f64,
-        wheelbase: f64,
-    ) -> [f64; N_STATE] {
+    /// `Re sum (i w I - A)^-1 B u(w)` over lines `(n, corner inputs)` (see the module docs).
+    fn state_for(&self, lines: impl Iterator<Item = (f64, [C; 4])>, speed: f64) -> [f64; N_STATE] {
         let n_states = self.a.nrows();
         let two_pi = 2.0 * std::f64::consts::PI;
         let mut x = vec![C::new(0.0, 0.0); n_states];
-        let corners = |n: f64, zl: C, zr: C| {
-            let (s, c) = (-two_pi * n * wheelbase).sin_cos();
-            let e = C::new(c, s);
-            [zl, zr, zl * e, zr * e]
-        };
         match &self.modal {
             Some(m) => {
                 let q = ModalSum {
                     modal: m,
                     lines,
-                    corners,
                     speed,
                 }
                 .run_on_best();
@@ -372,10 +358,9 @@ impl StationaryResponse {
                 }
             }
             None => {
-                for (n, zl, zr) in lines {
+                for (n, h) in lines {
                     let omega = two_pi * n * speed;
                     let jw = C::new(0.0, omega);
-                    let h = corners(n, zl, zr);
                     let mut u = nalgebra::DVector::from_element(N_ROAD, C::new(0.0, 0.0));
                     for c in 0..4 {
                         u[c] = h[c];
@@ -398,20 +383,82 @@ impl StationaryResponse {
     }
 }
 
+/// The four corners' inputs of a line `(Z_left, Z_right)` at wavenumber `n` (cycle/m): front
+/// left and right as they are, the rear ones delayed by the wheelbase (m), `e = exp(-2 pi i n
+/// L)`.
+fn corners(n: f64, zl: C, zr: C, wheelbase: f64) -> [C; 4] {
+    let (s, c) = (-2.0 * std::f64::consts::PI * n * wheelbase).sin_cos();
+    let e = C::new(c, s);
+    [zl, zr, zl * e, zr * e]
+}
+
+/// The nonzero lines of a comb as the stationary start reads them: wavenumber and the
+/// corners' inputs, each line scaled by the grid interpolant's amplitude `sinc^2(n dx)`.
+fn line_inputs(
+    lines: &RoadLines,
+    grid_dx: Option<f64>,
+    wheelbase: f64,
+) -> impl Iterator<Item = (f64, [C; 4])> + '_ {
+    (0..lines.left.len())
+        .filter(|&i| lines.left[i] != C::new(0.0, 0.0) || lines.right[i] != C::new(0.0, 0.0))
+        .map(move |i| {
+            let n = lines.wavenumber(i);
+            let g = grid_dx.map_or(1.0, |dx| {
+                let s = sinc(n * dx);
+                s * s
+            });
+            (
+                n,
+                corners(n, lines.left[i] * g, lines.right[i] * g, wheelbase),
+            )
+        })
+}
+
+/// A road's lines as the stationary start reads them for one car (its wheelbase) on one grid,
+/// kept so that runs of several controllers or speeds on the same road pay their per-line
+/// sines once (~0.1 ms per road of 2,822 lines).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LineInputs {
+    grid_dx: Option<f64>,
+    wheelbase: f64,
+    inputs: Vec<(f64, [C; 4])>,
+}
+
+impl LineInputs {
+    /// The inputs of `lines` on a grid of spacing `grid_dx` (m) for a car of `wheelbase` (m).
+    pub fn new(lines: &RoadLines, grid_dx: Option<f64>, wheelbase: f64) -> Self {
+        LineInputs {
+            grid_dx,
+            wheelbase,
+            inputs: line_inputs(lines, grid_dx, wheelbase).collect(),
+        }
+    }
+
+    /// Whether these are the inputs for this grid and wheelbase (bit for bit).
+    pub fn is_for(&self, grid_dx: Option<f64>, wheelbase: f64) -> bool {
+        self.grid_dx.map(f64::to_bits) == grid_dx.map(f64::to_bits)
+            && self.wheelbase.to_bits() == wheelbase.to_bits()
+    }
+
+    /// Heap bytes held.
+    pub fn bytes(&self) -> usize {
+        self.inputs.capacity() * std::mem::size_of::<(f64, [C; 4])>()
+    }
+}
+
 /// `q_k = sum over lines of (sum_c (H_kc + i w R_kc) h_c) / (i w - lambda_k)`, the modal
 /// coordinates of the stationary state, one SIMD vector of modes at a time on the active path
 /// ([`crate::simd`]). Each lane performs the very sequence of IEEE operations `num_complex`
 /// performs for `(wh + jw * wr) * h`, `num +=` and `num / (jw - lambda)` (products by the zero
 /// real part of `jw` included), so the sums are bit-identical to the complex-number loop they
 /// replace (tested against it on every path).
-struct ModalSum<'a, I, F> {
+struct ModalSum<'a, I> {
     modal: &'a Modal,
     lines: I,
-    corners: F,
     speed: f64,
 }
 
-impl<I: Iterator<Item = (f64, C, C)>, F: Fn(f64, C, C) -> [C; 4]> ModalSum<'_, I, F> {
+impl<I: Iterator<Item = (f64, [C; 4])>> ModalSum<'_, I> {
     fn run_on_best(self) -> Vec<C> {
         self.run_on(crate::simd::active_or_baseline())
     }
@@ -422,25 +469,24 @@ impl<I: Iterator<Item = (f64, C, C)>, F: Fn(f64, C, C) -> [C; 4]> ModalSum<'_, I
         match s {
             #[cfg(target_arch = "x86_64")]
             Simd::Avx512 if s.supported() => {
-                crate::simd::Avx512x8::enter(ModalLanes::<crate::simd::Avx512x8, _, _>(self, []))
+                crate::simd::Avx512x8::enter(ModalLanes::<crate::simd::Avx512x8, _>(self, []))
             }
             #[cfg(target_arch = "x86_64")]
             Simd::Avx2 if s.supported() => {
-                crate::simd::Avx2x4::enter(ModalLanes::<crate::simd::Avx2x4, _, _>(self, []))
+                crate::simd::Avx2x4::enter(ModalLanes::<crate::simd::Avx2x4, _>(self, []))
             }
-            _ => crate::lanes::f64x2::enter(ModalLanes::<crate::lanes::f64x2, _, _>(self, [])),
+            _ => crate::lanes::f64x2::enter(ModalLanes::<crate::lanes::f64x2, _>(self, [])),
         }
     }
 }
 
 /// [`ModalSum`] on lanes `T`, one mode per lane.
-struct ModalLanes<'a, T, I, F>(ModalSum<'a, I, F>, [T; 0]);
+struct ModalLanes<'a, T, I>(ModalSum<'a, I>, [T; 0]);
 
-impl<T, I, F> crate::simd::Task for ModalLanes<'_, T, I, F>
+impl<T, I> crate::simd::Task for ModalLanes<'_, T, I>
 where
     T: crate::lanes::Real + std::ops::Div<Output = T>,
-    I: Iterator<Item = (f64, C, C)>,
-    F: Fn(f64, C, C) -> [C; 4],
+    I: Iterator<Item = (f64, [C; 4])>,
 {
     type Output = Vec<C>;
     #[inline(always)]
@@ -448,7 +494,6 @@ where
         let ModalSum {
             modal: m,
             lines,
-            corners,
             speed,
         } = self.0;
         let n = m.lambda.len();
@@ -486,10 +531,9 @@ where
         let zero = T::splat(0.0);
         let mut q: Vec<(T, T)> = vec![(zero, zero); chunks.len()];
         let two_pi = 2.0 * std::f64::consts::PI;
-        for (wn, zl, zr) in lines {
+        for (wn, h) in lines {
             let omega = two_pi * wn * speed;
             let w = T::splat(omega);
-            let h = corners(wn, zl, zr);
             let (hr, hi): ([T; 4], [T; 4]) = (
                 [0, 1, 2, 3].map(|c| T::splat(h[c].re)),
                 [0, 1, 2, 3].map(|c| T::splat(h[c].im)),
@@ -600,8 +644,7 @@ mod tests {
             for s in crate::simd::Simd::all_supported() {
                 let got = ModalSum {
                     modal: m,
-                    lines: it(),
-                    corners,
+                    lines: it().map(|(n, zl, zr)| (n, corners(n, zl, zr))),
                     speed: 20.0,
                 }
                 .run_on(s);
@@ -734,8 +777,7 @@ mod timing {
             let t = std::time::Instant::now();
             let a = ModalSum {
                 modal: m,
-                lines: it(),
-                corners,
+                lines: it().map(|(n, zl, zr)| (n, corners(n, zl, zr))),
                 speed: 20.0,
             }
             .run_on_best();

@@ -61,9 +61,11 @@ fn a_reused_scratch_gives_the_bits_of_a_fresh_one() {
 #[test]
 fn a_kept_road_gives_the_bits_of_a_generated_one() {
     // Compared with calls whose roads are generated (synthesised by FFT), not copied from the
-    // roads earlier small calls kept (`damperx::road::iso8608::kept`): `release_buffers` drops
-    // the kept roads first. In between, calls keep the same roads over longer stretches (a
-    // longer duration, a start from rest), so the later calls read slices of them.
+    // roads earlier small calls kept (`damperx::road::iso8608::kept`), and whose stationary
+    // starts sum their lines' inputs afresh: `release_buffers` drops both first. In between,
+    // calls keep the same roads over longer stretches (a longer duration, a start from rest),
+    // so the later calls read slices of them, and the inputs of one car at one speed serve the
+    // same car at another speed, not a car of another wheelbase.
     let short = Batch {
         seed: 11,
         n_roads: 4,
@@ -75,9 +77,15 @@ fn a_kept_road_gives_the_bits_of_a_generated_one() {
     slower.speeds = vec![15.0];
     let mut wide = short.clone();
     wide.n_roads = damperx::road::iso8608::kept::KEEP + 3;
+    let mut stretched = short.clone();
+    let car = damperx::Vehicle::default();
+    stretched.vehicles = vec![damperx::Vehicle {
+        a: car.a + 0.3,
+        ..car
+    }];
     let mut longer = short.clone();
     longer.duration = 3.0;
-    let generated: Vec<Vec<u64>> = [&short, &slower, &wide]
+    let generated: Vec<Vec<u64>> = [&short, &slower, &wide, &stretched]
         .iter()
         .map(|b| {
             release_buffers();
@@ -85,6 +93,8 @@ fn a_kept_road_gives_the_bits_of_a_generated_one() {
         })
         .collect();
     release_buffers();
+    // Asked for twice, the longer call's roads are kept.
+    bits(&longer, 1);
     bits(&longer, 1);
     assert!(
         bits(&short, 1) == generated[0],
@@ -98,6 +108,11 @@ fn a_kept_road_gives_the_bits_of_a_generated_one() {
         bits(&wide, 2) == generated[2],
         "a call wider than the roads kept"
     );
+    assert!(
+        bits(&stretched, 1) == generated[3],
+        "a car of another wheelbase"
+    );
+    assert!(bits(&short, 1) == generated[0], "the first car again");
     longer.start = Start::Rest;
     bits(&longer, 1);
     assert!(

@@ -4,9 +4,10 @@
 //! repeated small batch drives the same few roads call after call: road `i` of `seed` is one
 //! road whatever the car, controller or speed ([`super`]). Generating it costs more than
 //! driving it for seconds (on the default road: 2,822 lines drawn, two 23,040-point FFTs,
-//! ~0.5 ms), so the roads that small batches generate are kept process-wide, with their lines
-//! and the stretch of grid synthesised, and a later request for a stretch inside a kept one
-//! is a copy.
+//! ~0.5 ms), so a road that small batches ask for a second time is kept process-wide, with its
+//! lines and the stretch of grid synthesised, and a later request for a stretch inside a kept
+//! one is a copy. (Kept on the second request, not the first: a loop that never drives a road
+//! twice then allocates and copies nothing.)
 //!
 //! Contracts:
 //! - What [`generate_into`] writes is bit for bit what [`Iso8608Generator::generate_into`]
@@ -66,6 +67,7 @@ static KEPT: Mutex<Vec<Arc<Kept>>> = Mutex::new(Vec::new());
 /// Drops every kept road (the next request generates its road again; results are the same).
 pub fn forget() {
     KEPT.lock().unwrap_or_else(|e| e.into_inner()).clear();
+    SEEN.lock().unwrap_or_else(|e| e.into_inner()).clear();
 }
 
 /// Number of roads kept now.
@@ -73,11 +75,18 @@ pub fn kept_count() -> usize {
     KEPT.lock().unwrap_or_else(|e| e.into_inner()).len()
 }
 
+/// Roads asked for once, most recent first: a road is kept on its second request, so a
+/// loop of batches that never drives a road twice (a sweep without common random numbers)
+/// copies and allocates nothing.
+static SEEN: Mutex<Vec<(RandomRoad, u64, u64)>> = Mutex::new(Vec::new());
+const SEEN_KEEP: usize = 4 * KEEP;
+
 /// Road `index` of master `seed` on `gen`'s road: its lines into `lines` and its grid over
 /// `[x_lo, x_hi]` into `out`, exactly as [`Iso8608Generator::generate_into`] writes them.
-/// A kept road covering the stretch is copied; otherwise the road is generated and, when
-/// `keep`, kept (over the union of this stretch and the one kept before, so that calls
-/// alternating between two stretches, e.g. two speeds, both find it).
+/// A kept road covering the stretch is copied. Otherwise the road is generated and, when
+/// `keep` and it was asked for before, kept (over the union of this stretch and the one kept
+/// before, so that calls alternating between two stretches, e.g. two speeds, both find it).
+/// Returns whether the road is kept now.
 pub fn generate_into(
     gen: &mut Iso8608Generator,
     seed: u64,
@@ -86,7 +95,7 @@ pub fn generate_into(
     keep: bool,
     lines: &mut RoadLines,
     out: &mut TwoTrackProfile,
-) -> Result<()> {
+) -> Result<bool> {
     let j = gen.stretch(x_lo, x_hi)?;
     let road = *gen.road();
     let found = {
@@ -102,11 +111,23 @@ pub fn generate_into(
     if let Some(k) = &found {
         if k.j.0 <= j.0 && j.1 <= k.j.1 {
             k.copy_into(j, gen.dx(), lines, out);
-            return Ok(());
+            return Ok(true);
         }
     }
-    if !keep {
-        return generate(gen, seed, index, (x_lo, x_hi), lines, out);
+    let second = keep
+        && (found.is_some() || {
+            let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
+            let key = (road, seed, index);
+            let before = seen.iter().position(|s| *s == key).map(|i| seen.remove(i));
+            if before.is_none() {
+                seen.insert(0, key);
+                seen.truncate(SEEN_KEEP);
+            }
+            before.is_some()
+        });
+    if !second {
+        generate(gen, seed, index, (x_lo, x_hi), lines, out)?;
+        return Ok(false);
     }
     let union = found.map_or((x_lo, x_hi), |k| (k.x.0.min(x_lo), k.x.1.max(x_hi)));
     let mut k = Kept {
@@ -123,17 +144,19 @@ pub fn generate_into(
         .and_then(|w| generate(gen, seed, index, union, &mut k.lines, &mut k.profile).map(|()| w));
     let Ok(wide) = wide else {
         // The union is too long to synthesise: the stretch asked for alone, not kept.
-        return generate(gen, seed, index, (x_lo, x_hi), lines, out);
+        generate(gen, seed, index, (x_lo, x_hi), lines, out)?;
+        return Ok(false);
     };
     k.j = wide;
     k.copy_into(j, gen.dx(), lines, out);
-    if k.bytes() <= KEEP_BYTES {
-        let mut kept = KEPT.lock().unwrap_or_else(|e| e.into_inner());
-        kept.retain(|o| !(o.road == road && o.seed == seed && o.index == index));
-        kept.insert(0, Arc::new(k));
-        kept.truncate(KEEP);
+    if k.bytes() > KEEP_BYTES {
+        return Ok(false);
     }
-    Ok(())
+    let mut kept = KEPT.lock().unwrap_or_else(|e| e.into_inner());
+    kept.retain(|o| !(o.road == road && o.seed == seed && o.index == index));
+    kept.insert(0, Arc::new(k));
+    kept.truncate(KEEP);
+    Ok(true)
 }
 
 /// One road's lines and grid, on the kernel's instruction set ([`crate::simd::run_on`]): the
@@ -216,7 +239,8 @@ mod tests {
     /// request: sub-stretches of a kept stretch (starting off the 64-point blocks of the
     /// phase rotation), a stretch reaching past it (kept as the union), other seeds, road
     /// numbers and road definitions with the same seed and number, and requests with `keep`
-    /// false. Run in one test because the kept roads are process-wide.
+    /// false; and which roads are kept (on their second request with `keep`). Run in one test
+    /// because the kept roads are process-wide.
     #[test]
     fn kept_roads_are_the_roads_generated_fresh() {
         forget();
@@ -226,26 +250,29 @@ mod tests {
         let mut ga = Iso8608Generator::new(a).unwrap();
         let mut gb = Iso8608Generator::new(b).unwrap();
         let (mut lines, mut out) = (RoadLines::default(), TwoTrackProfile::default());
-        type Case = (bool, u64, u64, (f64, f64), bool, usize);
-        let cases: [Case; 10] = [
-            // (road b?, seed, index, stretch, keep, roads kept after)
-            (false, 7, 3, (-2.6, 220.0), true, 1),
-            (false, 7, 3, (-2.6, 100.0), true, 1),
-            (false, 7, 3, (1.37, 57.3), false, 1),
-            (false, 7, 3, (-2.6, 330.0), true, 1),
-            (false, 7, 3, (-2.6, 220.0), true, 1),
-            (false, 8, 3, (-2.6, 220.0), true, 2),
-            (false, 7, 4, (-2.6, 220.0), false, 2),
-            (true, 7, 3, (-2.6, 220.0), true, 3),
-            (false, 7, 3, (10.0, 300.0), false, 3),
-            (true, 7, 3, (-2.6, 50.0), false, 3),
+        type Case = (bool, u64, u64, (f64, f64), bool, bool, usize);
+        let cases: [Case; 13] = [
+            // (road b?, seed, index, stretch, keep, kept then?, roads kept after)
+            (false, 7, 3, (-2.6, 220.0), true, false, 0),
+            (false, 7, 3, (-2.6, 100.0), true, true, 1),
+            (false, 7, 3, (1.37, 57.3), false, true, 1),
+            (false, 7, 3, (-2.6, 330.0), true, true, 1),
+            (false, 7, 3, (-2.6, 220.0), true, true, 1),
+            (false, 8, 3, (-2.6, 220.0), true, false, 1),
+            (false, 8, 3, (-2.6, 220.0), true, true, 2),
+            (false, 7, 4, (-2.6, 220.0), false, false, 2),
+            (false, 7, 4, (-2.6, 220.0), true, false, 2),
+            (true, 7, 3, (-2.6, 220.0), true, false, 2),
+            (true, 7, 3, (-2.6, 220.0), true, true, 3),
+            (false, 7, 3, (10.0, 300.0), false, true, 3),
+            (true, 7, 3, (-2.6, 50.0), false, true, 3),
         ];
-        for (i, &(on_b, seed, index, x, keep, count)) in cases.iter().enumerate() {
+        for (i, &(on_b, seed, index, x, keep, now, count)) in cases.iter().enumerate() {
             let (g, road) = if on_b { (&mut gb, b) } else { (&mut ga, a) };
-            generate_into(g, seed, index, x, keep, &mut lines, &mut out).unwrap();
+            let got = generate_into(g, seed, index, x, keep, &mut lines, &mut out).unwrap();
             let (fl, fp) = fresh(road, seed, index, x);
             assert_eq!(bits(&lines, &out), bits(&fl, &fp), "case {i}");
-            assert_eq!(kept_count(), count, "case {i}");
+            assert_eq!((got, kept_count()), (now, count), "case {i}");
         }
         // The road kept over the union of its stretches (-2.6 .. 330 m) answers inside it.
         let k = KEPT
