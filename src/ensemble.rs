@@ -244,11 +244,10 @@ impl std::ops::DerefMut for Pooled {
     }
 }
 
-/// The stationary start's [`LineInputs`] of the [`kept`] roads, per
-/// (road, seed, road number, wheelbase bits): the next call on the same road and car (an
+/// The stationary start's [`LineInputs`] of the [`kept`] roads, per (road, wheelbase bits): the next call on the same road and car (an
 /// optimisation loop's next design) pays no per-line sines. At most [`kept::KEEP`] of them
 /// (~200 kB each on the default road).
-type InputsKey = (RandomRoad, u64, u64, u64);
+type InputsKey = (kept::RoadKey, u64);
 static KEPT_INPUTS: Mutex<Vec<(InputsKey, Arc<LineInputs>)>> = Mutex::new(Vec::new());
 
 fn kept_line_inputs(key: InputsKey, f: impl FnOnce() -> LineInputs) -> Arc<LineInputs> {
@@ -708,7 +707,7 @@ impl Batch {
                 let mut lines = std::mem::take(&mut scratch.lines);
                 let filled =
                     self.fill_profile(&mut gen, road, start, &mut lines, &mut scratch.profiles[l]);
-                let kept_road = *filled.as_ref().unwrap_or(&false);
+                let kept_road = matches!(filled, Ok(true));
                 let mut filled = filled.map(|_| ());
                 if filled.is_ok() && start == Start::Stationary {
                     let speed = *pick(&self.speeds, road);
@@ -717,7 +716,7 @@ impl Batch {
                             let wheelbase = v.wheelbase();
                             x0[l] = if kept_road {
                                 let index = self.first_road + road as u64;
-                                let key = (*gen.road(), self.seed, index, wheelbase.to_bits());
+                                let key = ((*gen.road(), self.seed, index), wheelbase.to_bits());
                                 let inputs = kept_line_inputs(key, || {
                                     LineInputs::new(&lines, Some(dx), wheelbase)
                                 });

@@ -14,12 +14,7 @@ pub(crate) fn memo<K: PartialEq, V: Clone>(
 ) -> V {
     if let Some(v) = {
         let mut c = cache.lock().unwrap_or_else(|e| e.into_inner());
-        c.iter().position(|(k, _)| *k == key).map(|i| {
-            let hit = c.remove(i);
-            let v = hit.1.clone();
-            c.insert(0, hit);
-            v
-        })
+        to_front(&mut c, |(k, _)| *k == key).map(|(_, v)| v.clone())
     } {
         return v;
     }
@@ -28,4 +23,13 @@ pub(crate) fn memo<K: PartialEq, V: Clone>(
     c.insert(0, (key, v.clone()));
     c.truncate(keep);
     v
+}
+
+/// Moves the first entry of a most-recent-first `list` that matches to the front, and returns
+/// it there.
+pub(crate) fn to_front<E>(list: &mut Vec<E>, matches: impl Fn(&E) -> bool) -> Option<&E> {
+    let i = list.iter().position(matches)?;
+    let hit = list.remove(i);
+    list.insert(0, hit);
+    list.first()
 }

@@ -419,8 +419,6 @@ fn line_inputs(
 /// sines once (~0.1 ms per road of 2,822 lines).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineInputs {
-    grid_dx: Option<f64>,
-    wheelbase: f64,
     inputs: Vec<(f64, [C; 4])>,
 }
 
@@ -428,21 +426,8 @@ impl LineInputs {
     /// The inputs of `lines` on a grid of spacing `grid_dx` (m) for a car of `wheelbase` (m).
     pub fn new(lines: &RoadLines, grid_dx: Option<f64>, wheelbase: f64) -> Self {
         LineInputs {
-            grid_dx,
-            wheelbase,
             inputs: line_inputs(lines, grid_dx, wheelbase).collect(),
         }
-    }
-
-    /// Whether these are the inputs for this grid and wheelbase (bit for bit).
-    pub fn is_for(&self, grid_dx: Option<f64>, wheelbase: f64) -> bool {
-        self.grid_dx.map(f64::to_bits) == grid_dx.map(f64::to_bits)
-            && self.wheelbase.to_bits() == wheelbase.to_bits()
-    }
-
-    /// Heap bytes held.
-    pub fn bytes(&self) -> usize {
-        self.inputs.capacity() * std::mem::size_of::<(f64, [C; 4])>()
     }
 }
 

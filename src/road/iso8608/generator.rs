@@ -248,11 +248,8 @@ fn plan_of(road: &RandomRoad, k_table: f64) -> (Arc<dyn Fft<f64>>, Arc<[f64]>) {
     static PLANS: std::sync::Mutex<Plans> = std::sync::Mutex::new(Vec::new());
     const KEEP: usize = 8;
     let mut plans = PLANS.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(i) = plans.iter().position(|(r, _, _)| r == road) {
-        let hit = plans.remove(i);
-        let out = (hit.1.clone(), hit.2.clone());
-        plans.insert(0, hit);
-        return out;
+    if let Some((_, fft, rho)) = crate::memo::to_front(&mut plans, |(r, _, _)| r == road) {
+        return (fft.clone(), rho.clone());
     }
     let fft = FftPlanner::new().plan_fft_inverse(road.grid_len());
     let range = road.lines();

@@ -22,6 +22,7 @@ use std::sync::{Arc, Mutex};
 use super::generator::{Iso8608Generator, RandomRoad, RoadLines};
 use super::profile::TwoTrackProfile;
 use crate::error::Result;
+use crate::memo::to_front;
 
 /// Most roads kept; a batch of more roads than this keeps none (it would only push out the
 /// roads of the loop around it, and a large batch drives each road once).
@@ -30,10 +31,11 @@ pub const KEEP: usize = 32;
 /// stretch of ~50,000 grid points (over 2 km).
 pub const KEEP_BYTES: usize = 1 << 20;
 
+/// A road's identity: its definition, master seed and road number.
+pub type RoadKey = (RandomRoad, u64, u64);
+
 struct Kept {
-    road: RandomRoad,
-    seed: u64,
-    index: u64,
+    key: RoadKey,
     /// The `[x_lo, x_hi]` asked for when it was synthesised, m, and its grid indices.
     x: (f64, f64),
     j: (i64, i64),
@@ -78,7 +80,7 @@ pub fn kept_count() -> usize {
 /// Roads asked for once, most recent first: a road is kept on its second request, so a
 /// loop of batches that never drives a road twice (a sweep without common random numbers)
 /// copies and allocates nothing.
-static SEEN: Mutex<Vec<(RandomRoad, u64, u64)>> = Mutex::new(Vec::new());
+static SEEN: Mutex<Vec<RoadKey>> = Mutex::new(Vec::new());
 const SEEN_KEEP: usize = 4 * KEEP;
 
 /// Road `index` of master `seed` on `gen`'s road: its lines into `lines` and its grid over
@@ -97,16 +99,10 @@ pub fn generate_into(
     out: &mut TwoTrackProfile,
 ) -> Result<bool> {
     let j = gen.stretch(x_lo, x_hi)?;
-    let road = *gen.road();
+    let key = (*gen.road(), seed, index);
     let found = {
         let mut kept = KEPT.lock().unwrap_or_else(|e| e.into_inner());
-        kept.iter()
-            .position(|k| k.road == road && k.seed == seed && k.index == index)
-            .map(|i| {
-                let hit = kept.remove(i);
-                kept.insert(0, hit.clone());
-                hit
-            })
+        to_front(&mut kept, |k| k.key == key).cloned()
     };
     if let Some(k) = &found {
         if k.j.0 <= j.0 && j.1 <= k.j.1 {
@@ -117,7 +113,6 @@ pub fn generate_into(
     let second = keep
         && (found.is_some() || {
             let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
-            let key = (road, seed, index);
             let before = seen.iter().position(|s| *s == key).map(|i| seen.remove(i));
             if before.is_none() {
                 seen.insert(0, key);
@@ -131,9 +126,7 @@ pub fn generate_into(
     }
     let union = found.map_or((x_lo, x_hi), |k| (k.x.0.min(x_lo), k.x.1.max(x_hi)));
     let mut k = Kept {
-        road,
-        seed,
-        index,
+        key,
         x: union,
         j: (0, 0),
         lines: RoadLines::default(),
@@ -153,7 +146,7 @@ pub fn generate_into(
         return Ok(false);
     }
     let mut kept = KEPT.lock().unwrap_or_else(|e| e.into_inner());
-    kept.retain(|o| !(o.road == road && o.seed == seed && o.index == index));
+    kept.retain(|o| o.key != key);
     kept.insert(0, Arc::new(k));
     kept.truncate(KEEP);
     Ok(true)
@@ -279,7 +272,7 @@ mod tests {
             .lock()
             .unwrap()
             .iter()
-            .find(|k| k.road == a && k.seed == 7 && k.index == 3)
+            .find(|k| k.key == (a, 7, 3))
             .unwrap()
             .j;
         assert_eq!(k, ga.stretch(-2.6, 330.0).unwrap());

@@ -49,7 +49,8 @@
 //! relates to the left), [`special`] (Gamma, Bessel K, sinc), [`generator`] (the line comb
 //! [`RandomRoad`], its [`RoadLines`] and the FFT [`Iso8608Generator`] onto the road grid),
 //! `rng` (the random-number contract above), [`profile`] (the synthesised grid the car
-//! drives) and [`kept`] (the roads small batches keep for the next call that drives them). Everything public is re-exported here.
+//! drives) and [`kept`] (the roads small batches keep for the next call that drives them).
+//! Everything public is re-exported here.
 
 pub mod coherency;
 pub mod generator;
