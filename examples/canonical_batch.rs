@@ -1,7 +1,9 @@
 //! The canonical ensemble of BENCHMARKS.md, for profiling: paper car, LMFC, class C, 20 m/s,
 //! dt = 1 ms, 10 s roads (+1 s warm-up). `cargo run --release --example canonical_batch --
 //! [n_roads] [lanes] [threads]`; `FLAT=1` on a flat road, `SMALL=<calls>` that many one-road
-//! 0.1 s calls instead (the small-call case of `benches/bench_small.py`).
+//! 0.1 s calls instead (the small-call case of `benches/bench_small.py`), `ARB=1` the paper car
+//! with anti-roll bars (20 kN m/rad front, 12 kN m/rad rear), `FOOTPRINT=<m>` with a tyre
+//! footprint.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::time::Instant;
@@ -21,7 +23,12 @@ fn main() {
     let threads = args.get(2).copied().unwrap_or(0);
     let spec = Iso8608::iso(RoadClass::C, Coherence::Isotropic { track_width: 1.59 }).unwrap();
     let batch = Batch {
-        vehicles: vec![Vehicle::default()],
+        vehicles: vec![Vehicle {
+            arb_front: if std::env::var("ARB").is_ok() { 20e3 } else { 0.0 },
+            arb_rear: if std::env::var("ARB").is_ok() { 12e3 } else { 0.0 },
+            tyre_footprint: std::env::var("FOOTPRINT").map_or(0.0, |l| l.parse().unwrap()),
+            ..Vehicle::default()
+        }],
         controllers: vec![Controller::Lmfc(
             Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap(),
         )],

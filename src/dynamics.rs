@@ -15,6 +15,11 @@
 //! past `d_i > d_max`, `-k_bs (d_i + d_max)` past `d_i < -d_max`, on the suspension force
 //! F_i, with `d_i = zb_i - zu_i`). Both forces are continuous in the state, so fixed-step RK4
 //! stays convergent across contact changes, at second order at the step holding the change.
+//!
+//! Anti-roll bars (linear: `-(K / w^2) (d_i - d_j)` on F_i, j the other corner of the axle,
+//! [`crate::vehicle`]) are evaluated only when some lane has one; a lane without adds an
+//! exact `- 0`. A tyre footprint needs nothing here: it is in the road the wheel is given
+//! ([`crate::road::footprint`]).
 
 use crate::actuator::Actuator;
 use crate::controller::lti::{Lti, Measurement, MAX_ORDER};
@@ -272,13 +277,15 @@ pub struct Coeffs<T> {
     inv_ms: T,
     inv_iyy: T,
     inv_ixx: T,
-    inv_mu: T,
+    inv_mu: [T; 4],
     lever: [T; 4],
     side: [T; 4],
     k: [T; 4],
     c: [T; 4],
-    kt: T,
-    ct: T,
+    kt: [T; 4],
+    ct: [T; 4],
+    /// Anti-roll bar rate `K / w^2` of the front and rear axle, N/m.
+    roll_bar: [T; 2],
     /// Lowest dynamic tyre force per corner, N: `-W_i` on a unilateral tyre, `-inf` on a
     /// linear one (so lanes of either kind share one instruction stream).
     tyre_floor: [T; 4],
@@ -307,6 +314,7 @@ pub struct Coeffs<T> {
     /// exact `+ 0` or `* 0`, so results are bit-identical with or without it.
     has_dampers: bool,
     has_tyre_damping: bool,
+    has_roll_bars: bool,
     has_reference: bool,
     has_noise: bool,
     /// Some lane has a unilateral tyre / a travel limit; without, the clip and the stop are
@@ -335,13 +343,14 @@ impl<T: Real> Coeffs<T> {
             inv_ms: per(&|v, _| 1.0 / v.ms),
             inv_iyy: per(&|v, _| 1.0 / v.iyy),
             inv_ixx: per(&|v, _| 1.0 / v.ixx),
-            inv_mu: per(&|v, _| 1.0 / v.mu),
+            inv_mu: corner(&|v| v.mu.corners().map(|m| 1.0 / m)),
             lever: corner(&|v| v.levers()),
             side: corner(&|v| v.sides()),
             k: corner(&|v| v.spring()),
             c: corner(&|v| v.damper()),
-            kt: per(&|v, _| v.kt),
-            ct: per(&|v, _| v.ct),
+            kt: corner(&|v| v.kt.corners()),
+            ct: corner(&|v| v.ct.corners()),
+            roll_bar: std::array::from_fn(|j| per(&|v, _| v.roll_bar_rate()[j])),
             tyre_floor: corner(&|v| match v.tyre {
                 TyreModel::Linear => [f64::NEG_INFINITY; 4],
                 TyreModel::Unilateral => v.static_wheel_load(G).map(|w| -w),
@@ -375,7 +384,8 @@ impl<T: Real> Coeffs<T> {
                 let v = pairs(l).0;
                 v.csf != 0.0 || v.csr != 0.0
             }),
-            has_tyre_damping: (0..T::LANES).any(|l| pairs(l).0.ct != 0.0),
+            has_tyre_damping: (0..T::LANES).any(|l| pairs(l).0.ct.corners() != [0.0; 4]),
+            has_roll_bars: (0..T::LANES).any(|l| pairs(l).0.has_roll_bars()),
             has_reference: true,
             has_noise: true,
             has_unilateral: (0..T::LANES).any(|l| pairs(l).0.tyre == TyreModel::Unilateral),
@@ -515,7 +525,7 @@ impl<T: Real> Coeffs<T> {
     /// The linear tyre's dynamic force on wheel i, N: `kt (zr_i - zu_i) + ct (dzr_i - dzu_i)`.
     #[inline(always)]
     fn linear_tyre(&self, i: usize, x: &[T; N_STATE], w: &Inputs<T>) -> T {
-        self.kt * (w.zr[i] - x[6 + 2 * i]) + self.ct * (w.dzr[i] - x[7 + 2 * i])
+        self.kt[i] * (w.zr[i] - x[6 + 2 * i]) + self.ct[i] * (w.dzr[i] - x[7 + 2 * i])
     }
 
     /// Dynamic tyre load on each wheel, N (positive when the tyre is compressed more than
@@ -639,6 +649,18 @@ impl<T: Real> Coeffs<T> {
                 }
             }
         }
+        // The anti-roll bars' force on each corner, -(K / w^2) (d_i - d_j) (j the other corner of
+        // the axle), from the travels as the loop below computes them.
+        let mut bar = [zero; 4];
+        if self.has_roll_bars {
+            for axle in 0..2 {
+                let (l, r) = (2 * axle, 2 * axle + 1);
+                let zb_l = x[0] + self.lever[l] * x[2] + self.side[l] * x[4];
+                let zb_r = x[0] + self.lever[r] * x[2] + self.side[r] * x[4];
+                let m = self.roll_bar[axle] * ((zb_l - x[6 + 2 * l]) - (zb_r - x[6 + 2 * r]));
+                (bar[l], bar[r]) = (zero - m, m);
+            }
+        }
         let (mut sum_f, mut sum_lf, mut sum_sf) = (zero, zero, zero);
         for i in 0..4 {
             let mut cmd =
@@ -676,6 +698,9 @@ impl<T: Real> Coeffs<T> {
                 let dzb = x[1] + self.lever[i] * x[3] + self.side[i] * x[5];
                 force = force - self.c[i] * (dzb - dzu);
             }
+            if self.has_roll_bars {
+                force = force + bar[i];
+            }
             if !PLAIN && self.has_travel_limit {
                 // The excess past the limit: exactly 0 within it (and for an unlimited lane,
                 // limit inf), so the stop adds an exact `- 0` there; NaN stays NaN.
@@ -686,9 +711,9 @@ impl<T: Real> Coeffs<T> {
             sum_lf = sum_lf + self.lever[i] * force;
             sum_sf = sum_sf + self.side[i] * force;
             dx[6 + 2 * i] = dzu;
-            let mut tyre = -force - self.kt * (zu - w.zr[i]);
+            let mut tyre = -force - self.kt[i] * (zu - w.zr[i]);
             if self.has_tyre_damping {
-                tyre = tyre - self.ct * (dzu - w.dzr[i]);
+                tyre = tyre - self.ct[i] * (dzu - w.dzr[i]);
             }
             if !PLAIN && self.has_unilateral {
                 // Airborne where the tyre would pull (dynamic force at or below -W_i): the wheel
@@ -698,7 +723,7 @@ impl<T: Real> Coeffs<T> {
                 let flying = -force + floor;
                 tyre = floor.ge_select(self.linear_tyre(i, x, w), flying, tyre);
             }
-            dx[7 + 2 * i] = tyre * self.inv_mu;
+            dx[7 + 2 * i] = tyre * self.inv_mu[i];
         }
         dx[0] = x[1];
         dx[1] = sum_f * self.inv_ms;

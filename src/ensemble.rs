@@ -21,7 +21,7 @@ use crate::linear::{check_bump_stop_step, check_step};
 use crate::memo::memo;
 use crate::metrics::{LaneMetrics, MetricSettings, G, N_METRICS};
 use crate::road::iso8608::{kept, Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
-use crate::road::{AnyRoad, LaneGrid, LaneRoad};
+use crate::road::{AnyRoad, LaneGrid, LaneRoad, SeenRoad};
 use crate::run::Traces;
 use crate::stationary::{slowest_mode, LineInputs, SlowestMode, Start, StationaryResponse};
 use crate::vehicle::{Vehicle, N_PLANT};
@@ -322,6 +322,37 @@ pub struct NonStationary {
     pub reason: String,
 }
 
+/// A batch's fixed road as each of its cars' tyres see it: one [`SeenRoad`] per distinct tyre
+/// footprint (built once per call: averaging a measured profile precomputes its integrals).
+/// Empty on a random road, whose footprint is in its generated lines.
+struct SeenRoads<'a>(Vec<(u64, SeenRoad<'a>)>);
+
+impl<'a> SeenRoads<'a> {
+    fn new(batch: &'a Batch) -> Result<Self> {
+        let mut out: Vec<(u64, SeenRoad<'a>)> = Vec::new();
+        if let BatchRoad::Fixed(road) = &batch.road {
+            for v in &batch.vehicles {
+                let key = v.tyre_footprint.to_bits();
+                if !out.iter().any(|(k, _)| *k == key) {
+                    out.push((key, SeenRoad::new(road, v.tyre_footprint)?));
+                }
+            }
+        }
+        Ok(SeenRoads(out))
+    }
+
+    /// The road as the tyres of `v` see it (a fixed road only).
+    fn of(&self, v: &Vehicle) -> &SeenRoad<'a> {
+        let key = v.tyre_footprint.to_bits();
+        &self
+            .0
+            .iter()
+            .find(|(k, _)| *k == key)
+            .expect("every car's footprint has its road")
+            .1
+    }
+}
+
 /// A transient share above this is reported (see [`Batch::stationarity`]).
 pub const NONSTATIONARY_SHARE: f64 = 0.01;
 
@@ -470,8 +501,15 @@ impl Batch {
         }
         self.hardware.noise.check_step(self.dt)?;
         if let BatchRoad::Fixed(road) = &self.road {
-            for &v in &self.speeds {
-                crate::road::check_resolved(road, v, self.dt)?;
+            // The rule applies to the road as each car's tyres see it, at that car's speed.
+            let mut last = None;
+            for i in 0..self.vehicles.len().max(self.speeds.len()) {
+                let (l, v) = (pick(&self.vehicles, i).tyre_footprint, *pick(&self.speeds, i));
+                if last != Some((l.to_bits(), v.to_bits())) {
+                    let seen = SeenRoad::new(road, l)?;
+                    crate::road::check_resolved(&seen, v, self.dt)?;
+                    last = Some((l.to_bits(), v.to_bits()));
+                }
             }
         }
         if let BatchRoad::Iso8608(road) = &self.road {
@@ -645,14 +683,15 @@ impl Batch {
         out: &mut TwoTrackProfile,
     ) -> Result<bool> {
         let speed = *pick(&self.speeds, road);
-        let wheelbase = pick(&self.vehicles, road).wheelbase();
+        let car = pick(&self.vehicles, road);
+        let wheelbase = car.wheelbase();
         let t_end = self.n_steps()? as f64 * self.dt;
         // A small batch keeps its roads for the next call that drives them (an optimisation
-        // loop, a study with common random numbers), and any batch reuses a kept one.
+        // loop, a study with common random numbers), and any batch reuses a kept one. The
+        // road is generated as the car's tyres see it (its lines times the footprint's sinc).
         let kept = kept::generate_into(
             gen,
-            self.seed,
-            self.first_road + road as u64,
+            (self.seed, self.first_road + road as u64, car.tyre_footprint),
             (-wheelbase, speed * t_end),
             self.keeps_roads(),
             lines,
@@ -681,6 +720,7 @@ impl Batch {
     fn run_group<T: Real>(
         &self,
         ids: std::ops::Range<usize>,
+        seen: &SeenRoads<'_>,
         scratch: &mut Scratch,
         cancel: Option<&AtomicBool>,
         traces: Option<&mut Traces>,
@@ -716,7 +756,8 @@ impl Batch {
                             let wheelbase = v.wheelbase();
                             x0[l] = if kept_road {
                                 let index = self.first_road + road as u64;
-                                let key = ((*gen.road(), self.seed, index), wheelbase.to_bits());
+                                let l = v.tyre_footprint.to_bits();
+                                let key = ((*gen.road(), self.seed, index, l), wheelbase.to_bits());
                                 let inputs = kept_line_inputs(key, || {
                                     LineInputs::new(&lines, Some(dx), wheelbase)
                                 });
@@ -736,7 +777,7 @@ impl Batch {
                 }
             }
             scratch.generator = Some(gen);
-        } else if let (Start::Stationary, BatchRoad::Fixed(AnyRoad::Sine(sine))) =
+        } else if let (Start::Stationary, BatchRoad::Fixed(AnyRoad::Sine(_))) =
             (self.start, &self.road)
         {
             for (l, &road) in lanes.iter().enumerate() {
@@ -746,15 +787,17 @@ impl Batch {
                     .response(v, c, &self.hardware)
                     .as_ref()
                     .map_err(|e| e.clone())?;
+                // The sine the tyres see (under a footprint: its amplitude times sinc).
+                let sine = seen.of(v).sine().expect("a sine road is seen as a sine");
                 x0[l] = resp.state_for_sine(sine, speed, v.wheelbase());
             }
         }
         let lane_roads: Vec<LaneRoad> = lanes
             .iter()
             .enumerate()
-            .map(|(l, _)| match &self.road {
+            .map(|(l, &road)| match &self.road {
                 BatchRoad::Iso8608(_) => LaneRoad::Grid(&scratch.profiles[l.min(ids.len() - 1)]),
-                BatchRoad::Fixed(r) => LaneRoad::Fixed(r),
+                BatchRoad::Fixed(_) => LaneRoad::Fixed(seen.of(pick(&self.vehicles, road))),
             })
             .collect();
         let road_refs: Vec<&LaneRoad> = lane_roads.iter().collect();
@@ -866,6 +909,8 @@ impl Batch {
         progress: &AtomicUsize,
         cancel: &AtomicBool,
     ) -> Result<()> {
+        let seen = SeenRoads::new(self)?;
+        let seen = &seen;
         let l = T::LANES;
         let groups = out
             .metrics
@@ -883,6 +928,7 @@ impl Batch {
             for g in groups {
                 self.run_group::<T>(
                     0..self.n_roads,
+                    seen,
                     &mut scratch,
                     Some(cancel),
                     None,
@@ -906,7 +952,14 @@ impl Batch {
                     let scratch = scratch.as_mut().map_err(|e| e.clone())?;
                     let ids = g * l..(g * l + l).min(n);
                     let count = ids.len();
-                    let r = self.run_group::<T>(ids, scratch, Some(cancel), None, group_out(slots));
+                    let r = self.run_group::<T>(
+                        ids,
+                        seen,
+                        scratch,
+                        Some(cancel),
+                        None,
+                        group_out(slots),
+                    );
                     progress.fetch_add(count, Ordering::Relaxed);
                     r
                 },
@@ -980,7 +1033,8 @@ impl Batch {
             divergence: std::slice::from_mut(&mut div),
             traces: &mut [Vec::new()],
         };
-        self.run_group::<f64>(i..i + 1, &mut scratch, None, Some(&mut traces), slots)?;
+        let seen = SeenRoads::new(self)?;
+        self.run_group::<f64>(i..i + 1, &seen, &mut scratch, None, Some(&mut traces), slots)?;
         Ok((traces, row, div))
     }
 }

@@ -505,7 +505,10 @@ pub fn check_step(
         .iter()
         .any(|&(r, i)| rk4_gain(r * dt, i * dt) > 1.0 + 1e-12 && r <= 0.0);
     if rate * dt > MAX_H_LAMBDA || unstable_mode || !growth.is_finite() {
-        let hop = ((vehicle.ksf.max(vehicle.ksr) + vehicle.kt) / vehicle.mu).sqrt();
+        // The faster axle's wheel on its spring and tyre (body held).
+        let axle = |k: f64, kt: f64, mu: f64| ((k + kt) / mu).sqrt();
+        let (kt, mu) = (vehicle.kt, vehicle.mu);
+        let hop = axle(vehicle.ksf, kt.front, mu.front).max(axle(vehicle.ksr, kt.rear, mu.rear));
         let mode = if (rate / hop - 1.0).abs() < 0.5 && im.abs() > 0.0 {
             format!(
                 "wheel-hop (~{:.1} Hz)",

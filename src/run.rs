@@ -7,7 +7,7 @@ use crate::error::{check_positive, Error, Result};
 use crate::integrator::{LaneRun, NoiseSpec, Observer, Sample};
 use crate::lanes::Real;
 use crate::linear::{check_bump_stop_step, check_step};
-use crate::road::{check_resolved, AnyRoad};
+use crate::road::{check_resolved, AnyRoad, SeenRoad};
 use crate::stationary::StationaryResponse;
 use crate::vehicle::{Vehicle, N_PLANT};
 
@@ -213,8 +213,9 @@ pub fn simulate(
 }
 
 /// The stationary (steady) state at t = 0 of the loop's linear part on a fixed road: the
-/// periodic steady state on a sine road, rest on a flat one. Bumps and measured profiles have
-/// none (an error naming `start`), nor has a loop that is not asymptotically stable.
+/// periodic steady state on a sine road (the sine the tyres see, under a footprint), rest on a
+/// flat one. Bumps and measured profiles have none (an error naming `start`), nor has a loop
+/// that is not asymptotically stable.
 pub fn stationary_state(
     vehicle: &Vehicle,
     controller: &Controller,
@@ -226,8 +227,12 @@ pub fn stationary_state(
     controller.validate()?;
     match road {
         AnyRoad::Flat => Ok([0.0; N_STATE]),
-        AnyRoad::Sine(sine) => Ok(StationaryResponse::new(vehicle, controller, actuator)?
-            .state_for_sine(sine, speed, vehicle.wheelbase())),
+        AnyRoad::Sine(_) => {
+            let seen = SeenRoad::new(road, vehicle.tyre_footprint)?;
+            let sine = seen.sine().expect("a sine road is seen as a sine");
+            Ok(StationaryResponse::new(vehicle, controller, actuator)?
+                .state_for_sine(sine, speed, vehicle.wheelbase()))
+        }
         AnyRoad::Bump(_) | AnyRoad::Profile(_) => Err(Error::invalid(
             "start",
             "\"stationary\"",
@@ -252,7 +257,9 @@ pub fn simulate_from(
     let n = timing.n_steps()?;
     check_step(vehicle, controller, &hardware.actuator, timing.dt)?;
     check_bump_stop_step(vehicle, controller, &hardware.actuator, timing.dt)?;
-    check_resolved(road, timing.speed, timing.dt)?;
+    // The wheels drive the road as their tyres see it, and the step must resolve that road.
+    let seen = SeenRoad::new(road, vehicle.tyre_footprint)?;
+    check_resolved(&seen, timing.speed, timing.dt)?;
     hardware.noise.check_step(timing.dt)?;
     let mut traces = Traces::with_capacity(n + 1)?;
     let mut coeffs = Coeffs::<f64>::from_lanes(|_| (vehicle, controller));
@@ -260,7 +267,7 @@ pub fn simulate_from(
     coeffs.set_inputs(reference.is_some(), hardware.noise.is_active());
     let lane = LaneRun {
         coeffs,
-        roads: &[road],
+        roads: &[&seen],
         grid: None,
         speed: &[timing.speed],
         wheelbase: &[vehicle.wheelbase()],

@@ -9,6 +9,29 @@
 //! force, static share of the weight plus dynamic, cannot pull, so the wheel may leave the
 //! road) and a suspension travel limit with a bump stop (`travel_limit`,
 //! `bump_stop_stiffness`). The default car is the paper's: linear tyre, unlimited travel.
+//!
+//! Real-suspension hardware that stays linear (MODEL.md, "Real suspension hardware") is part
+//! of the car too: anti-roll bars (`arb_front`, `arb_rear`, N m/rad), wheels and tyres that
+//! differ front to rear ([`PerAxle`] `mu`, `kt`, `ct`), and a tyre footprint
+//! (`tyre_footprint`, m: the wheel sees the road averaged over that contact length, see
+//! [`crate::road::footprint`]). All are absent in the paper's car (bars 0, one value for both
+//! axles, point contact).
+//!
+//! # Anti-roll bars
+//!
+//! A bar of roll stiffness `K` (N m/rad) on an axle whose corners are `l` (left) and `r`
+//! (right) adds, in MODEL.md's form of the suspension force on the body,
+//!
+//! ```text
+//! F_l = -k_l d_l - c_l v_l - (K / w^2) (d_l - d_r) + f_l
+//! F_r = -k_r d_r - c_r v_r - (K / w^2) (d_r - d_l) + f_r
+//! ```
+//!
+//! with `d_i = zb_i - zu_i` the travel and `w` the track: for pure body roll `phi` with the
+//! wheels held, `d_l - d_r = w phi`, the two forces `-+ (K / w) phi` act at `+- w/2` and give
+//! the roll moment `-K phi`, so `K` is the bar's roll stiffness. The bar acts between the two
+//! wheels of its axle too (the wheel forces are `-F_i`), is linear, and so is part of every
+//! linear analysis (`crate::linear`) and of the stationary start.
 
 use crate::error::{check_non_negative, check_positive, Error, Result};
 
@@ -93,19 +116,48 @@ impl TyreModel {
 /// stays well inside RK4's stability region at the default 1 ms step.
 pub const DEFAULT_BUMP_STOP_STIFFNESS: f64 = 170_000.0;
 
+/// A quantity given per axle: the front corners (fl, fr) take `front`, the rear (rl, rr)
+/// `rear`. One value for both axles is [`PerAxle::both`] (or `x.into()`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerAxle {
+    pub front: f64,
+    pub rear: f64,
+}
+
+impl PerAxle {
+    /// The same value on both axles.
+    pub const fn both(value: f64) -> Self {
+        PerAxle {
+            front: value,
+            rear: value,
+        }
+    }
+
+    /// The value at each corner, fl fr rl rr.
+    pub fn corners(self) -> [f64; 4] {
+        [self.front, self.front, self.rear, self.rear]
+    }
+}
+
+impl From<f64> for PerAxle {
+    fn from(value: f64) -> Self {
+        PerAxle::both(value)
+    }
+}
+
 /// Full-car parameters (SI units). Defaults are the paper's Table 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Vehicle {
     /// Sprung (body) mass, kg.
     pub ms: f64,
-    /// Unsprung mass per corner, kg.
-    pub mu: f64,
+    /// Unsprung mass per corner, kg, per axle.
+    pub mu: PerAxle,
     /// Front suspension spring stiffness per corner, N/m.
     pub ksf: f64,
     /// Rear suspension spring stiffness per corner, N/m.
     pub ksr: f64,
-    /// Tyre vertical stiffness, N/m.
-    pub kt: f64,
+    /// Tyre vertical stiffness, N/m, per axle.
+    pub kt: PerAxle,
     /// Roll moment of inertia, kg m^2.
     pub ixx: f64,
     /// Pitch moment of inertia, kg m^2.
@@ -120,8 +172,8 @@ pub struct Vehicle {
     pub csf: f64,
     /// Optional passive damper, rear, N s/m (0 in the paper).
     pub csr: f64,
-    /// Optional tyre damping, N s/m (0 in the paper).
-    pub ct: f64,
+    /// Optional tyre damping, N s/m, per axle (0 in the paper).
+    pub ct: PerAxle,
     /// Tyre model: linear (the paper) or unilateral (the wheel may leave the road).
     pub tyre: TyreModel,
     /// Suspension travel allowed each way from static, m (`None`: unlimited, the paper). Past
@@ -130,16 +182,24 @@ pub struct Vehicle {
     /// Bump-stop stiffness, N/m: the stop's force is `-k_bs (d_i -+ travel_limit)` past the
     /// limit and exactly zero within it. Unused without a travel limit.
     pub bump_stop_stiffness: f64,
+    /// Roll stiffness of the front anti-roll bar, N m/rad (0: none, the paper; see the module
+    /// docs for the force it adds).
+    pub arb_front: f64,
+    /// Roll stiffness of the rear anti-roll bar, N m/rad (0: none).
+    pub arb_rear: f64,
+    /// Length of the tyre's contact with the road, m (0: point contact, the paper): each wheel
+    /// sees the road averaged over `[x - l/2, x + l/2]` ([`crate::road::footprint`]).
+    pub tyre_footprint: f64,
 }
 
 impl Default for Vehicle {
     fn default() -> Self {
         Vehicle {
             ms: 1500.0,
-            mu: 59.0,
+            mu: PerAxle::both(59.0),
             ksf: 16000.0,
             ksr: 17000.0,
-            kt: 190000.0,
+            kt: PerAxle::both(190000.0),
             ixx: 460.0,
             iyy: 2160.0,
             a: 1.4,
@@ -147,10 +207,13 @@ impl Default for Vehicle {
             track: 1.59,
             csf: 0.0,
             csr: 0.0,
-            ct: 0.0,
+            ct: PerAxle::both(0.0),
             tyre: TyreModel::Linear,
             travel_limit: None,
             bump_stop_stiffness: DEFAULT_BUMP_STOP_STIFFNESS,
+            arb_front: 0.0,
+            arb_rear: 0.0,
+            tyre_footprint: 0.0,
         }
     }
 }
@@ -160,10 +223,12 @@ impl Vehicle {
     pub fn validate(&self) -> Result<()> {
         for (name, v) in [
             ("ms", self.ms),
-            ("mu", self.mu),
+            ("mu", self.mu.front),
+            ("mu", self.mu.rear),
             ("ksf", self.ksf),
             ("ksr", self.ksr),
-            ("kt", self.kt),
+            ("kt", self.kt.front),
+            ("kt", self.kt.rear),
             ("ixx", self.ixx),
             ("iyy", self.iyy),
             ("a", self.a),
@@ -172,7 +237,15 @@ impl Vehicle {
         ] {
             check_positive(name, v)?;
         }
-        for (name, v) in [("csf", self.csf), ("csr", self.csr), ("ct", self.ct)] {
+        for (name, v) in [
+            ("csf", self.csf),
+            ("csr", self.csr),
+            ("ct", self.ct.front),
+            ("ct", self.ct.rear),
+            ("arb_front", self.arb_front),
+            ("arb_rear", self.arb_rear),
+            ("tyre_footprint", self.tyre_footprint),
+        ] {
             check_non_negative(name, v)?;
         }
         if let Some(limit) = self.travel_limit {
@@ -231,12 +304,24 @@ impl Vehicle {
         [self.csf, self.csf, self.csr, self.csr]
     }
 
+    /// The anti-roll bars' rate on the travel difference of their axle, `K / w^2` (N/m),
+    /// front and rear (see the module docs).
+    pub fn roll_bar_rate(&self) -> [f64; 2] {
+        let w2 = self.track * self.track;
+        [self.arb_front / w2, self.arb_rear / w2]
+    }
+
+    /// Whether the car has an anti-roll bar on either axle.
+    pub fn has_roll_bars(&self) -> bool {
+        self.arb_front != 0.0 || self.arb_rear != 0.0
+    }
+
     /// Static wheel load per corner (N) from the moment balance about the CG; used to normalise
-    /// dynamic tyre loads. Unsprung weight is included.
+    /// dynamic tyre loads. Unsprung weight (each axle's own) is included.
     pub fn static_wheel_load(&self, g: f64) -> [f64; 4] {
         let l = self.wheelbase();
-        let front = 0.5 * self.ms * g * self.b / l + self.mu * g;
-        let rear = 0.5 * self.ms * g * self.a / l + self.mu * g;
+        let front = 0.5 * self.ms * g * self.b / l + self.mu.front * g;
+        let rear = 0.5 * self.ms * g * self.a / l + self.mu.rear * g;
         [front, front, rear, rear]
     }
 

@@ -9,6 +9,7 @@ use model_md::{model_matrices, table2, Law};
 use damperx::controller::{Controller, Lmfc, Pd};
 use damperx::dynamics::{Coeffs, Inputs, N_STATE};
 use damperx::linear::{state_space, N_INPUT};
+use damperx::vehicle::PerAxle;
 use damperx::Vehicle;
 use nalgebra::DMatrix;
 
@@ -18,11 +19,33 @@ fn damped_car() -> Vehicle {
     Vehicle {
         csf: 900.0,
         csr: 1100.0,
-        ct: 150.0,
+        ct: 150.0.into(),
         a: 1.25,
         b: 1.55,
         track: 1.52,
         ..Vehicle::default()
+    }
+}
+
+/// The damped car with MODEL.md's linear hardware: anti-roll bars of different stiffness and
+/// wheels and tyres that differ front to rear, so each term reaches its own rows.
+fn hardware_car() -> Vehicle {
+    Vehicle {
+        mu: PerAxle {
+            front: 62.0,
+            rear: 51.0,
+        },
+        kt: PerAxle {
+            front: 2.1e5,
+            rear: 1.75e5,
+        },
+        ct: PerAxle {
+            front: 120.0,
+            rear: 90.0,
+        },
+        arb_front: 21_000.0,
+        arb_rear: 9_000.0,
+        ..damped_car()
     }
 }
 
@@ -77,6 +100,7 @@ fn lmfc_state_space_is_model_md() {
     let c =
         Controller::Lmfc(Lmfc::design_per_mode(law.kp, law.kd, law.am, law.bm, law.km).unwrap());
     check_state_space(&damped_car(), &c, &law, "LMFC, damped car");
+    check_state_space(&hardware_car(), &c, &law, "LMFC, anti-roll bars, per-axle tyres");
     // And the paper's car with Table 2's gains.
     let table2 = table2();
     let c = Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap());
@@ -103,6 +127,8 @@ fn pd_and_passive_state_space_is_model_md() {
         ..pd
     };
     check_state_space(&damped_car(), &Controller::Passive, &passive, "passive");
+    let car = hardware_car();
+    check_state_space(&car, &Controller::Passive, &passive, "passive, anti-roll bars");
 }
 
 /// Small deterministic numbers in [-1, 1) (xorshift64*), for states and inputs.
@@ -175,5 +201,5 @@ fn static_wheel_loads_are_model_md() {
     // The four carry the whole weight.
     let total: f64 = w.iter().sum();
     let v = Vehicle::default();
-    assert!((total - (v.ms + 4.0 * v.mu) * 9.81).abs() < 1e-9 * total);
+    assert!((total - (v.ms + 4.0 * v.mu.front) * 9.81).abs() < 1e-9 * total);
 }

@@ -134,7 +134,10 @@ fn plain_march_equals_general_march() {
         csr: 1400.0,
         ..paper
     };
-    let tyre_damped = damperx::Vehicle { ct: 300.0, ..paper };
+    let tyre_damped = damperx::Vehicle {
+        ct: 300.0.into(),
+        ..paper
+    };
     for car in [paper, damped, tyre_damped] {
         let plain = Batch {
             vehicles: vec![car],
@@ -163,7 +166,7 @@ fn plain_march_equals_general_march() {
             assert_rows_identical(
                 &cols(&want.metrics),
                 &cols(&got.metrics),
-                &format!("ct {} csf {}: plain vs {what}", car.ct, car.csf),
+                &format!("ct {} csf {}: plain vs {what}", car.ct.front, car.csf),
             );
         }
     }

@@ -38,7 +38,7 @@ fn cars() -> [Vehicle; 8] {
     let damped = Vehicle {
         csf: 1500.0,
         csr: 1400.0,
-        ct: 80.0,
+        ct: 80.0.into(),
         ..paper
     };
     [
@@ -58,7 +58,7 @@ fn cars() -> [Vehicle; 8] {
         },
         Vehicle { ms: 1650.0, ..uni },
         Vehicle {
-            kt: 2.2e5,
+            kt: 2.2e5.into(),
             travel_limit: Some(0.05),
             ..paper
         },
@@ -152,7 +152,7 @@ fn flight_and_stop_forces_are_the_model() {
         travel_limit: Some(0.02),
         csf: 900.0,
         csr: 1100.0,
-        ct: 50.0,
+        ct: 50.0.into(),
         ..Vehicle::default()
     };
     let p: Coeffs<f64> = Coeffs::from_lanes(|_| (&car, &Controller::Passive));
@@ -178,10 +178,10 @@ fn flight_and_stop_forces_are_the_model() {
             };
             stopped += usize::from(stop != 0.0);
             let force = -k[i] * travel - c[i] * (dzb - dzu) + stop;
-            let tyre = car.kt * (w.zr[i] - zu) + car.ct * (w.dzr[i] - dzu);
+            let tyre = car.kt.front * (w.zr[i] - zu) + car.ct.front * (w.dzr[i] - dzu);
             let tyre = tyre.max(-w_static[i]);
             flew += usize::from(tyre == -w_static[i]);
-            let want = (-force + tyre) / car.mu;
+            let want = (-force + tyre) / car.mu.front;
             let got = dx[7 + 2 * i];
             assert!(
                 (got - want).abs() <= 1e-9 * want.abs().max(1.0),

@@ -83,7 +83,7 @@ fn streamed_metrics_are_their_definitions_on_the_traces() {
     let static_load = |c: usize| {
         let (a, b, len) = (car.a, car.b, car.a + car.b);
         let body = if c < 2 { b } else { a };
-        car.ms * G * body / (2.0 * len) + car.mu * G
+        car.ms * G * body / (2.0 * len) + car.mu.front * G
     };
     for (c, corner) in ["fl", "fr", "rl", "rr"].iter().enumerate() {
         let travel = measured(&|k| {
@@ -95,7 +95,7 @@ fn streamed_metrics_are_their_definitions_on_the_traces() {
             peak(&travel),
             "travel",
         );
-        let tyre = measured(&|k| car.kt * (tr.road[4 * k + c] - state(k, 6 + 2 * c)));
+        let tyre = measured(&|k| car.kt.front * (tr.road[4 * k + c] - state(k, 6 + 2 * c)));
         let tyre_rms = rms(&tyre);
         close(
             col(&format!("tyre_load_rms_{corner}")),

@@ -51,7 +51,7 @@ fn everything() -> Batch {
         Vehicle {
             csf: 1500.0,
             csr: 1400.0,
-            ct: 80.0,
+            ct: 80.0.into(),
             tyre: TyreModel::Unilateral,
             travel_limit: Some(0.03),
             ..paper

@@ -55,7 +55,7 @@ fn accepted_steps_are_stable_and_refused_ones_would_diverge() {
     // A stiff-tyred car (fast, lightly damped wheel hop near the imaginary axis) under PD, and
     // the paper car under Table 2's LMFC (fastest mode the real reference-model pole -80).
     let stiff = Vehicle {
-        kt: 900_000.0,
+        kt: 900_000.0.into(),
         ..Vehicle::default()
     };
     let pd = model_md::Law {

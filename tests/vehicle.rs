@@ -61,7 +61,7 @@ fn geometry_follows_model_md() {
     );
     // Table 1.
     assert_eq!(
-        (v.ms, v.mu, v.ksf, v.ksr, v.kt),
+        (v.ms, v.mu.front, v.ksf, v.ksr, v.kt.front),
         (1500.0, 59.0, 16000.0, 17000.0, 190000.0)
     );
     assert_eq!(
@@ -91,7 +91,10 @@ fn bad_cars_name_the_field() {
     assert_eq!(name(Vehicle { ms: 0.0, ..d }), "ms");
     assert_eq!(name(Vehicle { iyy: f64::NAN, ..d }), "iyy");
     assert_eq!(name(Vehicle { track: -1.0, ..d }), "track");
-    assert_eq!(name(Vehicle { ct: -1.0, ..d }), "ct");
+    assert_eq!(name(Vehicle {
+            ct: (-1.0).into(),
+            ..d
+        }), "ct");
     assert_eq!(
         name(Vehicle {
             travel_limit: Some(0.0),
@@ -106,6 +109,46 @@ fn bad_cars_name_the_field() {
         }),
         "bump_stop_stiffness"
     );
+    for (field, car) in [
+        ("arb_front", Vehicle { arb_front: -1.0, ..d }),
+        ("arb_rear", Vehicle { arb_rear: f64::NAN, ..d }),
+        (
+            "tyre_footprint",
+            Vehicle {
+                tyre_footprint: -0.1,
+                ..d
+            },
+        ),
+        (
+            "tyre_footprint",
+            Vehicle {
+                tyre_footprint: f64::INFINITY,
+                ..d
+            },
+        ),
+        (
+            "mu",
+            Vehicle {
+                mu: damperx::vehicle::PerAxle {
+                    front: 40.0,
+                    rear: 0.0,
+                },
+                ..d
+            },
+        ),
+        (
+            "kt",
+            Vehicle {
+                kt: damperx::vehicle::PerAxle {
+                    front: -1.0,
+                    rear: 2e5,
+                },
+                ..d
+            },
+        ),
+    ] {
+        assert_eq!(name(car), field);
+    }
     assert!(d.validate().is_ok());
     assert_eq!(
         TyreModel::from_name("unilateral").unwrap(),

@@ -20,7 +20,7 @@ F64 = npt.NDArray[np.float64]
 __all__ = [
     "Vehicle", "Controller", "Road",
     "road_grid", "coherency", "check_actuator", "check_sensor_noise", "check_reference",
-    "simulate", "check_batch", "batch", "replay", "interpolation_gain",
+    "simulate", "check_batch", "batch", "replay", "interpolation_gain", "footprint_gain",
     "state_space", "eigenvalues", "force_input", "control_plant",
     "comfort_labels", "metric_units", "comfort_reaction", "weighting_response",
     "weighting_apply", "weighting_metrics", "comfort_of_accels", "build_info",
@@ -64,10 +64,10 @@ class VehicleSpec(TypedDict):
     """``dataclasses.asdict(damperx.Vehicle(...))``, SI units."""
 
     ms: float
-    mu: float
+    mu: float | tuple[float, float]
     ksf: float
     ksr: float
-    kt: float
+    kt: float | tuple[float, float]
     ixx: float
     iyy: float
     a: float
@@ -75,10 +75,13 @@ class VehicleSpec(TypedDict):
     track: float
     csf: float
     csr: float
-    ct: float
+    ct: float | tuple[float, float]
     tyre: str
     travel_limit: float | None
     bump_stop_stiffness: float
+    arb_front: float
+    arb_rear: float
+    tyre_footprint: float
 
 class PassiveSpec(TypedDict):
     kind: Literal["passive"]
@@ -261,6 +264,7 @@ def control_plant(
     vehicle: Vehicle, controller: Controller, measurements: list[str]
 ) -> dict[str, F64]: ...
 def interpolation_gain(n: F64, dx: float) -> F64: ...
+def footprint_gain(n: F64, length: float) -> F64: ...
 def batch(
     spec: BatchSpec, threads: int | None = None, progress: Callable[[int], None] | None = None
 ) -> dict[str, Any]: ...

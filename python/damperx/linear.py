@@ -49,6 +49,7 @@ __all__ = [
     "random_response",
     "batch_grid_dx",
     "interpolation_gain",
+    "footprint_gain",
     "road_gd_n0",
     "WEAK_DAMPING",
     "plot_frequency_response",
@@ -95,7 +96,10 @@ def state_space(vehicle: Vehicle, controller: Controller) -> dict[str, np.ndarra
     ``x`` is the 14-state plant of MODEL.md (plus the 3 LMFC reference-model states for LMFC,
     or the states of an :class:`~damperx.LTIController`, after the plant);
     ``w`` is given by :data:`INPUT_NAMES`: road heights (m), road vertical velocities (m/s),
-    the demand and its rate.
+    the demand and its rate. The road inputs are the road under each wheel as its tyre sees it
+    (averaged over ``car.tyre_footprint``). The plant is MODEL.md's with the car's per-axle
+    wheels and tyres and its anti-roll bars (``-(K / track^2) (d_i - d_j)`` on the suspension
+    force of corner i, j the other corner of its axle; see :class:`damperx.Vehicle`).
 
     Returns
     -------
@@ -178,8 +182,10 @@ def outputs(
     accelerations (rows of A and B); the seat vertical acceleration
     ``heave_accel - x*pitch_accel + y*roll_accel`` (pitch is positive nose down, roll positive
     left up); suspension travel ``zb_i - zu_i`` per corner (positive extension); dynamic tyre
-    load ``kt (zr_i - zu_i) + ct (dzr_i - dzu_i)`` (positive compression); actuator forces
-    (the engine's C_force, D_force). All the same as the engine's recorded quantities.
+    load ``kt (zr_i - zu_i) + ct (dzr_i - dzu_i)`` (positive compression; ``kt``, ``ct`` of
+    the corner's axle); actuator forces (the engine's C_force, D_force). All the same as the
+    engine's recorded quantities. The road inputs ``zr``, ``dzr`` are the road under each
+    wheel as its tyre sees it (averaged over ``car.tyre_footprint``).
 
     Parameters
     ----------
@@ -206,12 +212,13 @@ def outputs(
         C[row], D[row] = A[state], B[state]
     C[6] = A[1] - sx * A[3] + sy * A[5]
     D[6] = B[1] - sx * B[3] + sy * B[5]
+    kt, ct = car.per_corner("kt"), car.per_corner("ct")
     for i in range(4):
         r = 7 + i
         C[r, 0], C[r, 2], C[r, 4], C[r, 6 + 2 * i] = 1.0, lever[i], side[i], -1.0
         r = 11 + i
-        C[r, 6 + 2 * i], C[r, 7 + 2 * i] = -car.kt, -car.ct
-        D[r, i], D[r, 4 + i] = car.kt, car.ct
+        C[r, 6 + 2 * i], C[r, 7 + 2 * i] = -kt[i], -ct[i]
+        D[r, i], D[r, 4 + i] = kt[i], ct[i]
     C[15:19] = ss["C_force"]
     D[15:19] = ss["D_force"]
     return Outputs(OUTPUT_NAMES, _UNITS, C, D, A, B)
@@ -305,7 +312,9 @@ def frequency_response(
 
     The left and right tracks carry complex amplitudes ``(l, r)`` (per metre of road); the
     rear wheels see them delayed by ``L / v`` exactly (factor ``exp(-j w L/v)``) and every
-    road velocity input is ``j w`` times its height. The value at ``f`` is the complex
+    road velocity input is ``j w`` times its height. A tyre footprint of length ``l_t``
+    (``car.tyre_footprint``) multiplies every response by :func:`footprint_gain`
+    ``sinc(f l_t / v)``, the amplitude of the road averaged over it. The value at ``f`` is the complex
     amplitude of the steady-state output when the road is ``Re/Im((l, r) e^{j w t})``.
 
     Parameters
@@ -338,6 +347,7 @@ def frequency_response(
     v = _positive("speed", speed)
     e = _excitation(excitation)
     H = _track_transfer(out, fr, v, car.wheelbase) @ e
+    H = H * footprint_gain(fr / v, car.tyre_footprint)[:, None]
     return pd.DataFrame(H, index=pd.Index(fr, name="f_hz"), columns=list(out.names))
 
 
@@ -442,6 +452,22 @@ def interpolation_gain(n: Any, dx: float) -> np.ndarray:
     return out.reshape(np.shape(n))
 
 
+def footprint_gain(n: Any, length: float) -> np.ndarray:
+    """Amplitude factor of a tyre footprint of ``length`` m at wavenumbers ``n`` (cycle/m):
+    ``sinc(n l) = sin(pi n l) / (pi n l)``, what averaging the road over the contact length
+    does to a spectral line (the engine's rule). :func:`random_response` multiplies the road
+    PSD by its square, :func:`frequency_response` every response by it."""
+    arr = np.ascontiguousarray(n, dtype=np.float64).reshape(-1)
+    length = check_real("tyre_footprint", length)
+    if not (math.isfinite(length) and length >= 0):
+        raise param_error(
+            "tyre_footprint",
+            f"tyre_footprint = {length!r} is invalid: expected a finite number >= 0 m",
+        )
+    out = np.asarray(_native.footprint_gain(arr, length))
+    return out.reshape(np.shape(n))
+
+
 def batch_grid_dx(speed: float, dt: float, road: ISO8608Road) -> float:
     """Deprecated: the road grid no longer depends on speed or step; use
     :attr:`ISO8608Road.grid_dx`."""
@@ -525,7 +551,8 @@ class RandomResponse:
     psd : pandas.DataFrame
         One-sided output PSDs at ``f`` (unit^2/Hz), unweighted.
     road_psd : ndarray
-        One-sided temporal PSD of each track at ``f``, m^2/Hz (with the grid factor).
+        One-sided temporal PSD of each track at ``f`` as the wheels see it, m^2/Hz (with the
+        grid factor and the tyre footprint's ``sinc^2``).
     coherency : ndarray
         Left/right coherency at ``f``.
     """
@@ -570,7 +597,9 @@ def random_response(
 
     Each track has the temporal one-sided PSD ``G(f) = Gd(f/v) / v`` on
     ``[v n_min, v n_max]`` (times :func:`interpolation_gain` of the road grid, as
-    ``damperx.batch`` drives it, unless ``interpolated=False``); left and right have
+    ``damperx.batch`` drives it, unless ``interpolated=False``, and times
+    ``footprint_gain(f/v, car.tyre_footprint)^2``, the road averaged over the tyre's contact
+    length, which is exact); left and right have
     the cross-spectrum ``rho(f/v) G(f)`` (coherency 0, 1, or the isotropic
     ``2^(1-nu)/Gamma(nu) z^nu K_nu(z)``, ``z = 2 pi n B``, ``nu = w/2``, ``B`` the road's
     ``track_width`` or the car's ``track``); the rear wheels see the front delayed by
@@ -665,6 +694,8 @@ def random_response(
         G = road_gd_n0(road) * (n / ISO8608_N0) ** (-road.waviness) / v
         if dx is not None:
             G = G * interpolation_gain(n, dx)
+        if car.tyre_footprint != 0.0:
+            G = G * footprint_gain(n, car.tyre_footprint) ** 2
         rho = _coherency(road, n, width)
         h = _track_transfer(out, f, v, car.wheelbase)
         hl, hr = h[:, :, 0], h[:, :, 1]

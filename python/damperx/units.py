@@ -45,7 +45,10 @@ _PARAMETER_COLUMNS = {
     # vehicle
     "ms": "kg", "mu": "kg", "ksf": "N/m", "ksr": "N/m", "kt": "N/m", "ixx": "kg m^2",
     "iyy": "kg m^2", "a": "m", "b": "m", "track": "m", "csf": "N s/m", "csr": "N s/m",
-    "ct": "N s/m",
+    "ct": "N s/m", "tyre": "", "travel_limit": "m", "bump_stop_stiffness": "N/m",
+    "mu_front": "kg", "mu_rear": "kg", "kt_front": "N/m", "kt_rear": "N/m",
+    "ct_front": "N s/m", "ct_rear": "N s/m", "arb_front": "N m/rad", "arb_rear": "N m/rad",
+    "tyre_footprint": "m",
     # controller
     "controller": "", "kp": "1/s^2", "kd": "1/s", "am": "1/s", "bm": "1/s", "km": "1",
     "c_sky": "N s/m",

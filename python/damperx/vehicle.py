@@ -1,6 +1,8 @@
 """Full-car parameters (the paper's Table 1 by default), with the physical limits of
-MODEL.md's "Where the linear model stops being true": a unilateral tyre and a travel limit
-with bump stops (both off by default, as in the paper)."""
+MODEL.md's "Where the linear model stops being true" (a unilateral tyre and a travel limit
+with bump stops) and the linear hardware of its "Real suspension hardware" (anti-roll bars,
+wheels and tyres that differ front to rear, a tyre footprint), all off by default as in the
+paper."""
 
 from __future__ import annotations
 
@@ -8,12 +10,20 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from . import _native
 from .checks import NativeHandle
 from .errors import check_real, param_error
 from .facts import TYRE_MODELS
 
-__all__ = ["Vehicle", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS"]
+__all__ = ["Vehicle", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS", "PER_AXLE"]
+
+#: A value per axle: one number for both, or a ``(front, rear)`` pair.
+PerAxle = float | tuple[float, float]
+
+#: The fields that take a value per axle.
+PER_AXLE = ("mu", "kt", "ct")
 
 #: Default bump-stop stiffness, N/m: ten times the paper's rear spring, far stiffer than the
 #: spring but softer than the tyre (see ``Vehicle``).
@@ -28,12 +38,12 @@ class Vehicle(NativeHandle):
     ----------
     ms : float
         Sprung (body) mass, kg.
-    mu : float
-        Unsprung mass per corner, kg.
+    mu : float or (float, float)
+        Unsprung mass per corner, kg: one value for every wheel, or a ``(front, rear)`` pair.
     ksf, ksr : float
         Front and rear suspension spring stiffness per corner, N/m.
-    kt : float
-        Tyre vertical stiffness, N/m.
+    kt : float or (float, float)
+        Tyre vertical stiffness, N/m, for both axles or ``(front, rear)``.
     ixx, iyy : float
         Roll and pitch moments of inertia, kg m^2.
     a, b : float
@@ -42,8 +52,8 @@ class Vehicle(NativeHandle):
         Track width, m.
     csf, csr : float
         Optional passive damper rate, front and rear, N s/m (0 in the paper).
-    ct : float
-        Optional tyre damping, N s/m (0 in the paper).
+    ct : float or (float, float)
+        Optional tyre damping, N s/m (0 in the paper), for both axles or ``(front, rear)``.
     tyre : {"linear", "unilateral"}
         ``"linear"`` (the paper): the tyre is a spring that pulls as readily as it pushes, so
         a run in which the total tyre force (static wheel load plus dynamic) turns negative is
@@ -58,19 +68,37 @@ class Vehicle(NativeHandle):
         ~12.7 Hz, stays well inside RK4's range at dt = 1 ms). Past the limit the stop adds
         ``-k_bs (d - travel_limit)`` (``-k_bs (d + travel_limit)`` in compression) to the
         suspension force, ``d`` the deflection; within it, nothing. Unused without a limit.
+    arb_front, arb_rear : float
+        Roll stiffness of the front and rear anti-roll bar, N m/rad (0: none, the paper). In
+        MODEL.md's form, the bar of an axle adds ``-(K / track^2) (d_l - d_r)`` to its left
+        corner's suspension force on the body and ``+(K / track^2) (d_l - d_r)`` to its right
+        one's, ``d_i = zb_i - zu_i`` the travel:
+        ``F_i = -k_i d_i - c_i v_i - (K / track^2) (d_i - d_j) + f_i`` (``j`` the other corner
+        of the axle). For body roll ``phi`` with the wheels held it is the roll moment
+        ``-K phi``. The bar is linear: ``damperx.linear`` (state space, modes, frequency and
+        random response) and the stationary start include it.
+    tyre_footprint : float
+        Length of the tyre's contact with the road, m (0: point contact, the paper). Each wheel
+        sees the road averaged over ``[x - l/2, x + l/2]``: an ISO 8608 road's spectral lines,
+        and a sine's amplitude, times ``sinc(n l) = sin(pi n l) / (pi n l)`` (n in cycle/m),
+        so ``damperx.linear`` and the stationary start stay exact; a bump or a measured
+        profile exactly averaged. The road a run records (``road``) is the averaged one, and
+        the road-resolution rule (``dt``) applies to it: a footprint only makes a road easier
+        to resolve, so any finite length >= 0 is accepted.
 
     Raises
     ------
     ParameterError
         (a ``ValueError``) naming the first field that is not finite and positive
-        (non-negative for the dampers), or an unknown ``tyre``.
+        (non-negative for the dampers, anti-roll bars and footprint), a per-axle value that is
+        not a number or a pair of numbers, or an unknown ``tyre``.
     """
 
     ms: float = 1500.0
-    mu: float = 59.0
+    mu: PerAxle = 59.0
     ksf: float = 16000.0
     ksr: float = 17000.0
-    kt: float = 190000.0
+    kt: PerAxle = 190000.0
     ixx: float = 460.0
     iyy: float = 2160.0
     a: float = 1.4
@@ -78,15 +106,27 @@ class Vehicle(NativeHandle):
     track: float = 1.59
     csf: float = 0.0
     csr: float = 0.0
-    ct: float = 0.0
+    ct: PerAxle = 0.0
     tyre: str = "linear"
     travel_limit: float | None = None
     bump_stop_stiffness: float = DEFAULT_BUMP_STOP_STIFFNESS
+    arb_front: float = 0.0
+    arb_rear: float = 0.0
+    tyre_footprint: float = 0.0
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if f.name == "tyre":
+            if f.name in PER_AXLE and isinstance(value, (tuple, list, np.ndarray)):
+                pair = tuple(value.tolist() if isinstance(value, np.ndarray) else value)
+                if len(pair) != 2:
+                    raise param_error(
+                        f.name,
+                        f"{f.name} = {value!r} is invalid: expected a number or a (front, rear) "
+                        "pair",
+                    )
+                object.__setattr__(self, f.name, tuple(check_real(f.name, v) for v in pair))
+            elif f.name == "tyre":
                 if not isinstance(value, str):
                     allowed = " or ".join(repr(t) for t in TYRE_MODELS)
                     raise param_error("tyre", f"tyre = {value!r} is invalid: expected {allowed}")
@@ -100,6 +140,19 @@ class Vehicle(NativeHandle):
         if unknown:
             raise TypeError(f"Vehicle has no field(s) {sorted(unknown)}")
         return dataclasses.replace(self, **changes)
+
+    def axles(self, name: str) -> tuple[float, float]:
+        """The ``(front, rear)`` values of the per-axle field ``name`` (``mu``, ``kt``,
+        ``ct``), whether it was given as one number or as a pair."""
+        if name not in PER_AXLE:
+            raise param_error("name", f"name = {name!r} is invalid: expected one of {PER_AXLE}")
+        v = getattr(self, name)
+        return (v[0], v[1]) if isinstance(v, tuple) else (v, v)
+
+    def per_corner(self, name: str) -> tuple[float, float, float, float]:
+        """The per-axle field ``name`` at each corner (fl, fr, rl, rr)."""
+        front, rear = self.axles(name)
+        return front, front, rear, rear
 
     @property
     def wheelbase(self) -> float:

@@ -60,6 +60,24 @@ pub fn interpolation_gain<'py>(
     PyArray1::from_vec(py, out)
 }
 
+/// The tyre footprint's amplitude factor [`footprint_gain`] `sinc(n l)` at wavenumbers `n`
+/// (cycle/m) for a contact length `length` (m).
+///
+/// [`footprint_gain`]: damperx::road::footprint::footprint_gain
+#[pyfunction]
+pub fn footprint_gain<'py>(
+    py: Python<'py>,
+    n: PyReadonlyArray1<'py, f64>,
+    length: f64,
+) -> Bound<'py, PyArray1<f64>> {
+    let out: Vec<f64> = n
+        .as_array()
+        .iter()
+        .map(|&v| damperx::road::footprint::footprint_gain(v, length))
+        .collect();
+    PyArray1::from_vec(py, out)
+}
+
 fn divergence_list(div: &[Option<Divergence>]) -> Vec<(usize, f64, String, f64)> {
     div.iter()
         .enumerate()

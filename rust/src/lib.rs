@@ -33,6 +33,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::batch, m)?)?;
     m.add_function(wrap_pyfunction!(batch::replay, m)?)?;
     m.add_function(wrap_pyfunction!(batch::interpolation_gain, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::footprint_gain, m)?)?;
     m.add_function(wrap_pyfunction!(linear::state_space, m)?)?;
     m.add_function(wrap_pyfunction!(linear::eigenvalues, m)?)?;
     m.add_function(wrap_pyfunction!(linear::force_input, m)?)?;

@@ -59,7 +59,8 @@ impl Road for SineRoad {
     }
 
     fn shortest_wavelength(&self) -> Option<ShortestWavelength> {
-        (self.amplitude > 0.0).then_some(ShortestWavelength {
+        // A sine under a tyre footprint may have a negative amplitude (sinc < 0).
+        (self.amplitude != 0.0).then_some(ShortestWavelength {
             wavelength: self.wavelength,
             feature: Feature::Wavelength,
         })
@@ -110,8 +111,30 @@ impl BumpRoad {
         self
     }
 
+    /// `int_{-inf}^{x}` of the bump's height on a track that carries it, m^2 (exact: the
+    /// integral of the trapezoid, piecewise quadratic), for the average a tyre footprint takes.
+    pub(crate) fn integral(&self, x: f64) -> f64 {
+        let u = x - self.start;
+        let (r, t, h) = (self.ramp, self.top, self.height);
+        if u.is_nan() {
+            f64::NAN
+        } else if u <= 0.0 {
+            0.0
+        } else if u < r {
+            h * u * u / (2.0 * r)
+        } else if u <= r + t {
+            h * (0.5 * r + (u - r))
+        } else if u < 2.0 * r + t {
+            let d = 2.0 * r + t - u;
+            h * (r + t - d * d / (2.0 * r))
+        } else {
+            h * (r + t)
+        }
+    }
+
+    /// Height and slope on a track that carries the bump.
     #[inline]
-    fn profile(&self, x: f64) -> (f64, f64) {
+    pub(crate) fn profile(&self, x: f64) -> (f64, f64) {
         let u = x - self.start;
         let r = self.ramp;
         if u <= 0.0 || u >= 2.0 * r + self.top {

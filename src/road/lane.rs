@@ -11,14 +11,15 @@
 
 use super::iso8608::profile::segment;
 use super::iso8608::{RandomRoad, TwoTrackProfile};
-use super::{AnyRoad, Road, TrackSample};
+use super::{Road, SeenRoad, TrackSample};
 use crate::error::{Error, Result};
 use crate::lanes::Real;
 
 /// Roads the batch hands a lane: a generated grid or the fixed road.
 pub(crate) enum LaneRoad<'a> {
     Grid(&'a TwoTrackProfile),
-    Fixed(&'a AnyRoad),
+    /// The fixed road as the lane's tyres see it (averaged over their footprint).
+    Fixed(&'a SeenRoad<'a>),
 }
 
 impl Road for LaneRoad<'_> {
@@ -128,7 +129,7 @@ pub fn check_band_resolved(road: &RandomRoad, speed: f64, dt: f64) -> Result<()>
 mod tests {
     use super::*;
     use crate::road::iso8608::{Coherence, Iso8608, RoadClass};
-    use crate::road::SineRoad;
+    use crate::road::{AnyRoad, SineRoad};
 
     #[test]
     fn band_rule_is_one_nyquist_interval_per_step() {
@@ -223,9 +224,10 @@ mod tests {
             right: vec![0.0, -0.01, 0.0, 0.03],
         };
         let sine = AnyRoad::Sine(SineRoad::new(0.01, 2.0, 0.0).unwrap());
+        let seen = SeenRoad::Point(&sine);
         for x in [-2.0, -0.8, 0.1, 0.49, 1.0] {
             assert_eq!(LaneRoad::Grid(&grid).sample(x), grid.sample(x));
-            assert_eq!(LaneRoad::Fixed(&sine).sample(x), sine.sample(x));
+            assert_eq!(LaneRoad::Fixed(&seen).sample(x), sine.sample(x));
         }
     }
 }

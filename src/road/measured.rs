@@ -119,6 +119,40 @@ impl ProfileRoad {
         ProfileRoad::uniform(x0, dx, mean(&self.left), mean(&self.right))
     }
 
+    /// Both tracks' [`Self::cumulative`] sums.
+    pub(crate) fn cumulative_tracks(&self) -> [Vec<f64>; 2] {
+        [self.cumulative(&self.left), self.cumulative(&self.right)]
+    }
+
+    /// At `x`: the integrals `int_{-inf}^{x}` of both tracks' zero-extended interpolants (m^2,
+    /// from their [`Self::cumulative_tracks`] `cum`) and their heights (m, as
+    /// [`Road::sample`] gives them), from one segment lookup.
+    #[inline]
+    pub(crate) fn integral_and_height(&self, cum: &[Vec<f64>; 2], x: f64) -> [[f64; 2]; 2] {
+        let n = self.x.len();
+        let Some(i) = self.segment(x) else {
+            // Outside the extent (or NaN): no height; the whole integral past the end.
+            let past = x > self.x[n - 1];
+            let total = |k: usize| if past { cum[k][n - 1] } else { 0.0 };
+            return [[total(0), total(1)], [0.0, 0.0]];
+        };
+        let (x0, x1) = (self.x[i], self.x[i + 1]);
+        let (u, h) = (x - x0, x1 - x0);
+        let w = u / h;
+        let mut out = [[0.0; 2]; 2];
+        for (k, v) in [&self.left, &self.right].into_iter().enumerate() {
+            let dv = v[i + 1] - v[i];
+            out[0][k] = cum[k][i] + u * v[i] + u * u / (2.0 * h) * dv;
+            out[1][k] = v[i] + w * dv;
+        }
+        out
+    }
+
+    /// Smallest sample spacing, m.
+    pub(crate) fn min_spacing(&self) -> f64 {
+        self.dx_min
+    }
+
     /// `int_{x[0]}^{x[i]}` of the interpolant of `v`, for every i (exact: trapezoids).
     fn cumulative(&self, v: &[f64]) -> Vec<f64> {
         let mut cum = Vec::with_capacity(v.len());

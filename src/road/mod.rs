@@ -19,7 +19,8 @@
 //! resolution rule ([`check_resolved`]) and the rear delay ([`corner_input`]). The roads
 //! themselves: [`fixed`] (flat, sine, bump: closed forms), [`measured`] (a measured profile,
 //! [`ProfileRoad`]), [`iso8608`] (random roads after ISO 8608: spec, coherency, generator,
-//! random numbers, grid). [`any`] is the closed set of fixed roads a run accepts ([`AnyRoad`]),
+//! random numbers, grid). [`footprint`] is the road as a tyre with a contact length sees it
+//! (averaged over the footprint; the resolution rule then applies to that road). [`any`] is the closed set of fixed roads a run accepts ([`AnyRoad`]),
 //! and [`lane`] what one lane of an ensemble drives (a generated grid or a fixed road) with the
 //! rule a random road's grid puts on speed and step.
 
@@ -27,12 +28,14 @@ use crate::error::{significant, Error, Result};
 
 pub mod any;
 pub mod fixed;
+pub mod footprint;
 pub mod iso8608;
 pub mod lane;
 pub mod measured;
 
 pub use any::AnyRoad;
 pub use fixed::{BumpRoad, FlatRoad, SineRoad};
+pub use footprint::SeenRoad;
 pub(crate) use lane::LaneRoad;
 pub use lane::{check_band_resolved, LaneGrid};
 pub use measured::ProfileRoad;
@@ -44,7 +47,7 @@ pub use measured::ProfileRoad;
 pub const MIN_STEPS_PER_PERIOD: f64 = 8.0;
 
 /// What sets a fixed road's shortest wavelength.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Feature {
     /// A sine's wavelength.
     Wavelength,
@@ -52,6 +55,12 @@ pub enum Feature {
     Ramp,
     /// A profile's smallest sample spacing: wavelength `2 dx_min`.
     Spacing,
+    /// A bump's ramps averaged over a tyre footprint of this length (m): twice their rise
+    /// ([`footprint::box_rise`]).
+    AveragedRamp { footprint: f64 },
+    /// A profile's smallest spacing averaged over a tyre footprint of this length (m): twice
+    /// the rise of its hat.
+    AveragedSpacing { footprint: f64 },
 }
 
 /// The shortest wavelength a road carries (m) and what sets it, for the resolution check.
@@ -123,6 +132,23 @@ pub fn check_resolved<R: Road + ?Sized>(road: &R, speed: f64, dt: f64) -> Result
                  (ProfileRoad.resample(dx) does both)",
                 sig(need / 2.0)
             ),
+        ),
+        Feature::AveragedRamp { footprint } => (
+            format!(
+                "the bump's ramps averaged over the {} m tyre footprint (shortest wavelength \
+                 {lambda} m, twice their rise)",
+                sig(footprint)
+            ),
+            "use longer ramps".to_string(),
+        ),
+        Feature::AveragedSpacing { footprint } => (
+            format!(
+                "the profile's smallest sample spacing averaged over the {} m tyre footprint \
+                 (shortest wavelength {lambda} m, twice the rise of its hat)",
+                sig(footprint)
+            ),
+            "resample or smooth the profile to a coarser spacing (ProfileRoad.resample(dx))"
+                .to_string(),
         ),
     };
     Err(Error::invalid(

@@ -27,6 +27,13 @@ pub fn plant(v: &Vehicle) -> Plant {
     let s = [v.track / 2.0, -v.track / 2.0, v.track / 2.0, -v.track / 2.0];
     let k = [v.ksf, v.ksf, v.ksr, v.ksr];
     let c = [v.csf, v.csf, v.csr, v.csr];
+    // Wheels and tyres per axle; the anti-roll bar of each corner's axle, K / w^2.
+    let axle = |f: f64, r: f64| [f, f, r, r];
+    let mu = axle(v.mu.front, v.mu.rear);
+    let kt = axle(v.kt.front, v.kt.rear);
+    let ct = axle(v.ct.front, v.ct.rear);
+    let w2 = v.track * v.track;
+    let bar = axle(v.arb_front / w2, v.arb_rear / w2);
     let mut a0 = DMatrix::<f64>::zeros(14, 14);
     let mut bf = DMatrix::<f64>::zeros(14, 4);
     let mut bw = DMatrix::<f64>::zeros(14, N_INPUT);
@@ -34,8 +41,17 @@ pub fn plant(v: &Vehicle) -> Plant {
     for p in [0, 2, 4, 6, 8, 10, 12] {
         a0[(p, p + 1)] = 1.0;
     }
-    // F_i = -k_i (zb_i - zu_i) - c_i (dzb_i - dzu_i) + f_i, zb_i = z + l_i theta + s_i phi.
+    // F_i = -k_i (zb_i - zu_i) - c_i (dzb_i - dzu_i) - (K_arb / w^2) (d_i - d_j) + f_i,
+    // zb_i = z + l_i theta + s_i phi, d_i = zb_i - zu_i, j the other corner of i's axle.
     // As a row over the state: coefficients of F_i (without f_i).
+    let travel = |i: usize| -> [f64; 14] {
+        let mut d = [0.0; 14];
+        d[0] = 1.0;
+        d[2] = l[i];
+        d[4] = s[i];
+        d[6 + 2 * i] = -1.0;
+        d
+    };
     let force_row = |i: usize| -> [f64; 14] {
         let mut r = [0.0; 14];
         r[0] = -k[i];
@@ -46,6 +62,10 @@ pub fn plant(v: &Vehicle) -> Plant {
         r[5] = -c[i] * s[i];
         r[6 + 2 * i] = k[i];
         r[7 + 2 * i] = c[i];
+        let (di, dj) = (travel(i), travel(i ^ 1));
+        for q in 0..14 {
+            r[q] -= bar[i] * (di[q] - dj[q]);
+        }
         r
     };
     for i in 0..4 {
@@ -55,16 +75,16 @@ pub fn plant(v: &Vehicle) -> Plant {
             a0[(3, j)] += l[i] * fr[j] / v.iyy;
             a0[(5, j)] += s[i] * fr[j] / v.ixx;
             // mu ddzu_i = -F_i - Ku (zu_i - zr_i) - ct (dzu_i - dzr_i)
-            a0[(7 + 2 * i, j)] -= fr[j] / v.mu;
+            a0[(7 + 2 * i, j)] -= fr[j] / mu[i];
         }
-        a0[(7 + 2 * i, 6 + 2 * i)] -= v.kt / v.mu;
-        a0[(7 + 2 * i, 7 + 2 * i)] -= v.ct / v.mu;
-        bw[(7 + 2 * i, i)] = v.kt / v.mu;
-        bw[(7 + 2 * i, 4 + i)] = v.ct / v.mu;
+        a0[(7 + 2 * i, 6 + 2 * i)] -= kt[i] / mu[i];
+        a0[(7 + 2 * i, 7 + 2 * i)] -= ct[i] / mu[i];
+        bw[(7 + 2 * i, i)] = kt[i] / mu[i];
+        bw[(7 + 2 * i, 4 + i)] = ct[i] / mu[i];
         bf[(1, i)] = 1.0 / v.ms;
         bf[(3, i)] = l[i] / v.iyy;
         bf[(5, i)] = s[i] / v.ixx;
-        bf[(7 + 2 * i, i)] = -1.0 / v.mu;
+        bf[(7 + 2 * i, i)] = -1.0 / mu[i];
     }
     Plant { a0, bf, bw }
 }

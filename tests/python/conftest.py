@@ -33,6 +33,12 @@ def geometry(v: damperx.Vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     return lever, side, k, c
 
 
+def per_corner(value: object) -> np.ndarray:
+    """A per-axle Vehicle field (one number, or a (front, rear) pair) at each corner."""
+    front, rear = value if isinstance(value, tuple) else (value, value)
+    return np.array([front, front, rear, rear], dtype=float)
+
+
 def allocation_matrix(v: damperx.Vehicle) -> np.ndarray:
     """M of MODEL.md eq. 28-29: u = M f."""
     a, b, w = v.a, v.b, v.track
@@ -40,11 +46,16 @@ def allocation_matrix(v: damperx.Vehicle) -> np.ndarray:
 
 
 def open_loop(v: damperx.Vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Plant ``dx = A0 x + Bw0 w + Bf f`` (14 states) straight from MODEL.md's plant equations.
+    """Plant ``dx = A0 x + Bw0 w + Bf f`` (14 states) straight from MODEL.md's plant equations,
+    with its "Real suspension hardware": per-axle wheels and tyres (mu, kt, ct) and anti-roll
+    bars, ``F_i += -(K_axle / w^2) (d_i - d_j)``, ``d_i = zb_i - zu_i``, j the other corner of
+    i's axle.
 
     w is (zr_1..4, dzr_1..4, r, dr) -- the r/dr columns are zero for the plant.
     """
     lever, side, k, c = geometry(v)
+    mu, kt, ct = per_corner(v.mu), per_corner(v.kt), per_corner(v.ct)
+    bar = np.array([v.arb_front, v.arb_front, v.arb_rear, v.arb_rear]) / v.track**2
     A0 = np.zeros((N_PLANT, N_PLANT))
     Bw = np.zeros((N_PLANT, N_INPUT))
     Bf = np.zeros((N_PLANT, 4))
@@ -62,6 +73,11 @@ def open_loop(v: damperx.Vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         dzu = np.zeros(N_PLANT)
         dzu[7 + 2 * i] = 1.0
         Fx[i] = -k[i] * (zb - zu) - c[i] * (dzb - dzu)
+    d = np.zeros((4, N_PLANT))  # travel rows d_i
+    for i in range(4):
+        d[i, 0], d[i, 2], d[i, 4], d[i, 6 + 2 * i] = 1.0, lever[i], side[i], -1.0
+    for i in range(4):
+        Fx[i] -= bar[i] * (d[i] - d[i ^ 1])
     # kinematic rows
     for j in range(7):
         A0[2 * j, 2 * j + 1] = 1.0
@@ -72,12 +88,12 @@ def open_loop(v: damperx.Vehicle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     # wheels: mu ddzu_i = -F_i - kt (zu_i - zr_i) - ct (dzu_i - dzr_i)
     for i in range(4):
         row = 7 + 2 * i
-        A0[row] += -Fx[i] / v.mu
-        Bf[row] += -Ff[i] / v.mu
-        A0[row, 6 + 2 * i] += -v.kt / v.mu
-        A0[row, 7 + 2 * i] += -v.ct / v.mu
-        Bw[row, i] += v.kt / v.mu
-        Bw[row, 4 + i] += v.ct / v.mu
+        A0[row] += -Fx[i] / mu[i]
+        Bf[row] += -Ff[i] / mu[i]
+        A0[row, 6 + 2 * i] += -kt[i] / mu[i]
+        A0[row, 7 + 2 * i] += -ct[i] / mu[i]
+        Bw[row, i] += kt[i] / mu[i]
+        Bw[row, 4 + i] += ct[i] / mu[i]
     return A0, Bw, Bf
 
 

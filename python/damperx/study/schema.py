@@ -49,7 +49,11 @@ Points differing only in a field their controller type ignores (``km`` of a skyh
 
 ``[vehicle]`` also takes the physical limits of ``damperx.Vehicle``: ``tyre = "unilateral"``,
 ``travel_limit`` (m each way; ``inf`` is none, the default) and ``bump_stop_stiffness`` (N/m);
-they become result columns only when the study sets them.
+its hardware: ``arb_front``, ``arb_rear`` (anti-roll bars, N m/rad) and ``tyre_footprint``
+(m); and the per-axle wheels and tyres as ``mu_front``, ``mu_rear``, ``kt_front``,
+``kt_rear``, ``ct_front``, ``ct_rear`` (each an axis or a range of its own; a missing axle
+takes ``damperx.Vehicle``'s default; ``kt`` with ``kt_front`` or ``kt_rear`` is an error).
+These become result columns only when the study sets them.
 
 A table ``{ min = 1200.0, max = 1800.0 }`` (``log = true`` for a log-uniform draw) is a
 sampled range: ``[sample] n = 100, seed = 0, method = "random" | "lhs" | "sobol" | "halton"``
@@ -77,7 +81,7 @@ from ..errors import param_error
 from ..actuator import Actuator, SensorNoise
 from ..roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
 from ..units import metric_unit
-from ..vehicle import Vehicle
+from ..vehicle import PER_AXLE, Vehicle
 from .sampling import SAMPLERS
 
 __all__ = ["EXAMPLE_STUDY", "MAX_POINTS", "config_help"]
@@ -93,11 +97,15 @@ _VEHICLE_KEYS = {
     "ms": _FLOAT, "mu": _FLOAT, "ksf": _FLOAT, "ksr": _FLOAT, "kt": _FLOAT, "ixx": _FLOAT,
     "iyy": _FLOAT, "a": _FLOAT, "b": _FLOAT, "track": _FLOAT, "csf": _FLOAT, "csr": _FLOAT,
     "ct": _FLOAT, "tyre": _STR, "travel_limit": _LIMIT, "bump_stop_stiffness": _FLOAT,
+    "arb_front": _FLOAT, "arb_rear": _FLOAT, "tyre_footprint": _FLOAT,
+    **{f"{f}_{axle}": _FLOAT for f in PER_AXLE for axle in ("front", "rear")},
 }  # fmt: skip
-#: Vehicle fields of the physical limits: left out of a section (so of the study's hash and
-#: its result columns) when at their defaults; ``travel_limit = inf`` is no limit (None).
-_LIMIT_DEFAULTS = {"tyre": "linear", "travel_limit": math.inf,
-                   "bump_stop_stiffness": _native.DEFAULT_BUMP_STOP_STIFFNESS}  # fmt: skip
+#: Vehicle fields left out of a section (so of the study's hash and its result columns) when
+#: at their defaults, so that studies from before they existed keep their hash: the physical
+#: limits (``travel_limit = inf`` is no limit, None) and the hardware.
+_OPTIONAL_DEFAULTS = {"tyre": "linear", "travel_limit": math.inf,
+                      "bump_stop_stiffness": _native.DEFAULT_BUMP_STOP_STIFFNESS,
+                      "arb_front": 0.0, "arb_rear": 0.0, "tyre_footprint": 0.0}  # fmt: skip
 _CONTROLLER_TYPES: dict[str, tuple[str, ...]] = {
     "passive": (),
     "pd": ("kp", "kd"),
@@ -305,7 +313,10 @@ def _section_from_object(name: str, obj: Any) -> dict[str, Any]:
         out = dataclasses.asdict(obj)
         if out["travel_limit"] is None:
             out["travel_limit"] = math.inf
-        return {k: v for k, v in out.items() if _LIMIT_DEFAULTS.get(k, None) != v}
+        for f in PER_AXLE:  # a (front, rear) pair is two keys, as a TOML gives it
+            if isinstance(out[f], tuple):
+                out[f"{f}_front"], out[f"{f}_rear"] = out.pop(f)
+        return {k: v for k, v in out.items() if _OPTIONAL_DEFAULTS.get(k, None) != v}
     if isinstance(obj, LTIController) and name == "controller":
         out = {"type": "lti", **{k: getattr(obj, k).tolist() for k in _LTI_MATRICES},
                "measurements": list(obj.measurements), "outputs": obj.outputs}  # fmt: skip
@@ -373,6 +384,15 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
                 keyed=True,
             )
         out["vehicle"][key] = _spec(f"vehicle.{key}", value, _VEHICLE_KEYS[key])
+    for f in PER_AXLE:
+        per_axle = [k for k in (f"{f}_front", f"{f}_rear") if k in out["vehicle"]]
+        if f in out["vehicle"] and per_axle:
+            raise param_error(
+                f"vehicle.{f}",
+                f"give {f} (both axles) or {f}_front/{f}_rear, not both: vehicle.{f} and "
+                f"vehicle.{per_axle[0]} are given",
+                keyed=True,
+            )
 
     for sec, types, default, label in (
         ("controller", {k: dict.fromkeys(v, _FLOAT) for k, v in _CONTROLLER_TYPES.items()},

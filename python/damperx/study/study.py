@@ -24,11 +24,11 @@ from ..facts import DEFAULT_SEAT
 from ..errors import param_error, ParameterError, StepSizeError, UnstableDesignError
 from ..controllers import LMFC, LTIController
 from ..roads import FlatRoad, ProfileRoad
-from ..vehicle import Vehicle
+from ..vehicle import PER_AXLE, Vehicle
 from .sampling import _draw, _sampler_id
 from .schema import (
     _CONTROLLER_CLASS, _CONTROLLER_FIELDS, _CONTROLLER_TYPES, _HARDWARE, _HARDWARE_COLUMN,
-    _LIMIT_DEFAULTS, _NOISE_KEYS, _ACTUATOR_KEYS, _PARAM_SECTIONS, _ROAD_CLASS, _ROAD_COLUMN,
+    _OPTIONAL_DEFAULTS, _NOISE_KEYS, _ACTUATOR_KEYS, _PARAM_SECTIONS, _ROAD_CLASS, _ROAD_COLUMN,
     _ROAD_TYPES, _ROAD_TYPES_KIND, _RUN_SCALARS, _VEHICLE_KEYS, MAX_POINTS, _controller_dict,
     _FLOAT, _LTI_KEYS, _LTI_MATRICES, _lti_digest, _normalise, _options,
 )  # fmt: skip
@@ -260,7 +260,17 @@ class Study:
         vfields = sec("vehicle")
         if vfields.get("travel_limit") == math.inf:
             vfields["travel_limit"] = None
-        vehicle = build("vehicle", Vehicle, vfields, {})
+        # Per-axle keys make the field's (front, rear) pair, a missing axle at its default; an
+        # error names the key of the axle at fault (ct may be 0, mu and kt must be > 0).
+        axle_keys: dict[str, str] = {}
+        for f in PER_AXLE:
+            keys = (f"{f}_front", f"{f}_rear")
+            if any(k in vfields for k in keys):
+                pair = tuple(vfields.pop(k, getattr(Vehicle, f)) for k in keys)
+                vfields[f] = pair
+                ok = (lambda v: v >= 0) if f == "ct" else (lambda v: v > 0)
+                axle_keys[keys[0] if not ok(pair[0]) else keys[1]] = f
+        vehicle = build("vehicle", Vehicle, vfields, axle_keys)
         c = sec("controller")
         ctype = c.pop("type")
         fields = {k: v for k, v in c.items() if k in _CONTROLLER_TYPES[ctype]}
@@ -304,10 +314,12 @@ class Study:
         run = sec("run")
         warmup = run.get("warmup", 1.0 if rtype == "iso8608" else 0.0)
 
-        point: dict[str, Any] = {
-            k: v for k, v in dataclasses.asdict(vehicle).items()
-            if k not in _LIMIT_DEFAULTS or k in self.config["vehicle"]
-        }  # fmt: skip
+        point: dict[str, Any] = {}
+        for k, v in dataclasses.asdict(vehicle).items():
+            if k in axle_keys.values():
+                point[f"{k}_front"], point[f"{k}_rear"] = v
+            elif k not in _OPTIONAL_DEFAULTS or k in self.config["vehicle"]:
+                point[k] = v
         if "travel_limit" in point and point["travel_limit"] is None:
             point["travel_limit"] = math.inf
         point["controller"] = ctype

@@ -1,19 +1,39 @@
 //! The vehicle spec (the fields of `damperx.Vehicle`, SI units) and its native handle.
 
-use damperx::{metrics, vehicle::TyreModel, Vehicle};
+use damperx::{
+    metrics,
+    vehicle::{PerAxle, TyreModel},
+    Vehicle,
+};
 use pyo3::prelude::*;
 
 use crate::errors::RaiseEngineError;
+
+/// A per-axle field: one value for both axles, or a (front, rear) pair.
+#[derive(FromPyObject)]
+enum AxleSpec {
+    Both(f64),
+    Pair((f64, f64)),
+}
+
+impl From<AxleSpec> for PerAxle {
+    fn from(a: AxleSpec) -> Self {
+        match a {
+            AxleSpec::Both(v) => PerAxle::both(v),
+            AxleSpec::Pair((front, rear)) => PerAxle { front, rear },
+        }
+    }
+}
 
 /// `damperx.Vehicle` as `dataclasses.asdict` gives it.
 #[derive(FromPyObject)]
 #[pyo3(from_item_all)]
 pub struct VehicleSpec {
     ms: f64,
-    mu: f64,
+    mu: AxleSpec,
     ksf: f64,
     ksr: f64,
-    kt: f64,
+    kt: AxleSpec,
     ixx: f64,
     iyy: f64,
     a: f64,
@@ -21,20 +41,23 @@ pub struct VehicleSpec {
     track: f64,
     csf: f64,
     csr: f64,
-    ct: f64,
+    ct: AxleSpec,
     tyre: String,
     travel_limit: Option<f64>,
     bump_stop_stiffness: f64,
+    arb_front: f64,
+    arb_rear: f64,
+    tyre_footprint: f64,
 }
 
 impl VehicleSpec {
     fn build(self) -> PyResult<Vehicle> {
         let v = Vehicle {
             ms: self.ms,
-            mu: self.mu,
+            mu: self.mu.into(),
             ksf: self.ksf,
             ksr: self.ksr,
-            kt: self.kt,
+            kt: self.kt.into(),
             ixx: self.ixx,
             iyy: self.iyy,
             a: self.a,
@@ -42,10 +65,13 @@ impl VehicleSpec {
             track: self.track,
             csf: self.csf,
             csr: self.csr,
-            ct: self.ct,
+            ct: self.ct.into(),
             tyre: TyreModel::from_name(&self.tyre).py_err()?,
             travel_limit: self.travel_limit,
             bump_stop_stiffness: self.bump_stop_stiffness,
+            arb_front: self.arb_front,
+            arb_rear: self.arb_rear,
+            tyre_footprint: self.tyre_footprint,
         };
         v.validate().py_err()?;
         Ok(v)

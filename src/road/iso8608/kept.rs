@@ -9,11 +9,14 @@
 //! one is a copy. (Kept on the second request, not the first: a loop that never drives a road
 //! twice then allocates and copies nothing.)
 //!
+//! A road is kept as a tyre sees it: under a tyre footprint its lines are the averaged road's
+//! ([`crate::road::footprint::filter_lines`]), so the footprint is part of the road's key.
+//!
 //! Contracts:
 //! - What [`generate_into`] writes is bit for bit what [`Iso8608Generator::generate_into`]
-//!   writes for the same request: a grid point's value does not depend on where its stretch
-//!   starts, so a slice of a kept stretch is the shorter stretch (tested against fresh
-//!   generation).
+//!   writes for the same request (then filtered by the footprint, when there is one): a grid
+//!   point's value does not depend on where its stretch starts, so a slice of a kept stretch
+//!   is the shorter stretch (tested against fresh generation).
 //! - At most [`KEEP`] roads of at most [`KEEP_BYTES`] each are kept (32 MB), most recently
 //!   used first; [`forget`] drops them.
 
@@ -31,8 +34,9 @@ pub const KEEP: usize = 32;
 /// stretch of ~50,000 grid points (over 2 km).
 pub const KEEP_BYTES: usize = 1 << 20;
 
-/// A road's identity: its definition, master seed and road number.
-pub type RoadKey = (RandomRoad, u64, u64);
+/// A road's identity as the wheels see it: its definition, master seed, road number and the
+/// bits of the tyre footprint (m) it is averaged over.
+pub type RoadKey = (RandomRoad, u64, u64, u64);
 
 struct Kept {
     key: RoadKey,
@@ -83,23 +87,23 @@ pub fn kept_count() -> usize {
 static SEEN: Mutex<Vec<RoadKey>> = Mutex::new(Vec::new());
 const SEEN_KEEP: usize = 4 * KEEP;
 
-/// Road `index` of master `seed` on `gen`'s road: its lines into `lines` and its grid over
-/// `[x_lo, x_hi]` into `out`, exactly as [`Iso8608Generator::generate_into`] writes them.
+/// Road `(seed, index, footprint)`: road `index` of master `seed` on `gen`'s road, averaged
+/// over a tyre footprint of `footprint` m. Its lines into `lines` and its grid over `[x_lo, x_hi]` into `out`, exactly
+/// as [`Iso8608Generator::generate_into`] writes them with the lines filtered first.
 /// A kept road covering the stretch is copied. Otherwise the road is generated and, when
 /// `keep` and it was asked for before, kept (over the union of this stretch and the one kept
 /// before, so that calls alternating between two stretches, e.g. two speeds, both find it).
 /// Returns whether the road is kept now.
 pub fn generate_into(
     gen: &mut Iso8608Generator,
-    seed: u64,
-    index: u64,
+    (seed, index, footprint): (u64, u64, f64),
     (x_lo, x_hi): (f64, f64),
     keep: bool,
     lines: &mut RoadLines,
     out: &mut TwoTrackProfile,
 ) -> Result<bool> {
     let j = gen.stretch(x_lo, x_hi)?;
-    let key = (*gen.road(), seed, index);
+    let key = (*gen.road(), seed, index, footprint.to_bits());
     let found = {
         let mut kept = KEPT.lock().unwrap_or_else(|e| e.into_inner());
         to_front(&mut kept, |k| k.key == key).cloned()
@@ -121,7 +125,7 @@ pub fn generate_into(
             before.is_some()
         });
     if !second {
-        generate(gen, seed, index, (x_lo, x_hi), lines, out)?;
+        generate(gen, seed, index, footprint, (x_lo, x_hi), lines, out)?;
         return Ok(false);
     }
     let union = found.map_or((x_lo, x_hi), |k| (k.x.0.min(x_lo), k.x.1.max(x_hi)));
@@ -134,10 +138,12 @@ pub fn generate_into(
     };
     let wide = gen
         .stretch(union.0, union.1)
-        .and_then(|w| generate(gen, seed, index, union, &mut k.lines, &mut k.profile).map(|()| w));
+        .and_then(|w| {
+            generate(gen, seed, index, footprint, union, &mut k.lines, &mut k.profile).map(|()| w)
+        });
     let Ok(wide) = wide else {
         // The union is too long to synthesise: the stretch asked for alone, not kept.
-        generate(gen, seed, index, (x_lo, x_hi), lines, out)?;
+        generate(gen, seed, index, footprint, (x_lo, x_hi), lines, out)?;
         return Ok(false);
     };
     k.j = wide;
@@ -159,6 +165,7 @@ fn generate(
     gen: &mut Iso8608Generator,
     seed: u64,
     index: u64,
+    footprint: f64,
     x: (f64, f64),
     lines: &mut RoadLines,
     out: &mut TwoTrackProfile,
@@ -169,6 +176,7 @@ fn generate(
             gen,
             seed,
             index,
+            footprint,
             x,
             lines,
             out,
@@ -181,6 +189,7 @@ struct Generate<'a> {
     gen: &'a mut Iso8608Generator,
     seed: u64,
     index: u64,
+    footprint: f64,
     x: (f64, f64),
     lines: &'a mut RoadLines,
     out: &'a mut TwoTrackProfile,
@@ -191,8 +200,14 @@ impl crate::simd::Task for Generate<'_> {
     #[inline(always)]
     fn run(self) -> Result<()> {
         let (lo, hi) = self.x;
-        self.gen
-            .generate_into(self.seed, self.index, lo, hi, self.lines, self.out)
+        if self.footprint == 0.0 {
+            return self
+                .gen
+                .generate_into(self.seed, self.index, lo, hi, self.lines, self.out);
+        }
+        self.gen.lines_into(self.seed, self.index, self.lines);
+        crate::road::footprint::filter_lines(self.lines, self.footprint);
+        self.gen.synthesize_into(self.lines, lo, hi, self.out)
     }
 }
 
@@ -262,7 +277,7 @@ mod tests {
         ];
         for (i, &(on_b, seed, index, x, keep, now, count)) in cases.iter().enumerate() {
             let (g, road) = if on_b { (&mut gb, b) } else { (&mut ga, a) };
-            let got = generate_into(g, seed, index, x, keep, &mut lines, &mut out).unwrap();
+            let got = generate_into(g, (seed, index, 0.0), x, keep, &mut lines, &mut out).unwrap();
             let (fl, fp) = fresh(road, seed, index, x);
             assert_eq!(bits(&lines, &out), bits(&fl, &fp), "case {i}");
             assert_eq!((got, kept_count()), (now, count), "case {i}");
@@ -272,12 +287,27 @@ mod tests {
             .lock()
             .unwrap()
             .iter()
-            .find(|k| k.key == (a, 7, 3))
+            .find(|k| k.key == (a, 7, 3, 0))
             .unwrap()
             .j;
         assert_eq!(k, ga.stretch(-2.6, 330.0).unwrap());
         // Errors are those of a fresh request.
-        assert!(generate_into(&mut ga, 7, 3, (5.0, 5.0), true, &mut lines, &mut out).is_err());
+        assert!(
+            generate_into(&mut ga, (7, 3, 0.0), (5.0, 5.0), true, &mut lines, &mut out).is_err()
+        );
+        // Under a footprint: the filtered lines synthesised, kept apart from the road without
+        // one (its second request is kept, and each answers its own).
+        let mut lf = fresh(a, 7, 3, (-2.6, 220.0)).0;
+        crate::road::footprint::filter_lines(&mut lf, 0.2);
+        let mut pf = TwoTrackProfile::default();
+        ga.synthesize_into(&lf, -2.6, 220.0, &mut pf).unwrap();
+        for _ in 0..2 {
+            generate_into(&mut ga, (7, 3, 0.2), (-2.6, 220.0), true, &mut lines, &mut out).unwrap();
+            assert_eq!(bits(&lines, &out), bits(&lf, &pf));
+        }
+        generate_into(&mut ga, (7, 3, 0.0), (-2.6, 220.0), true, &mut lines, &mut out).unwrap();
+        let (fl, fp) = fresh(a, 7, 3, (-2.6, 220.0));
+        assert_eq!(bits(&lines, &out), bits(&fl, &fp));
         forget();
         assert_eq!(kept_count(), 0);
     }
