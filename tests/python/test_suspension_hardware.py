@@ -142,10 +142,10 @@ def test_per_axle_static_loads_and_one_value_for_both_axles():
 
 
 def test_a_sine_under_a_footprint_is_the_sine_times_sinc():
-    # The damped car under PD with a 0.25 m footprint on a 2 m sine (90 degree phase, so roll
-    # and heave both move) against the same car with none on the sine of amplitude
-    # A sinc(l / lambda) (np.sinc, 0.85 here): every state and the road the wheels see.
-    amp, lam, l = 0.02, 2.0, 0.25
+    # The damped car under PD with a 0.5 m footprint on a 4 mm x 2 m sine (90 degree phase, so
+    # roll and heave both move) against the same car with none on the sine of amplitude
+    # A sinc(l / lambda) (np.sinc, 0.90 here): every state and the road the wheels see.
+    amp, lam, l = 0.004, 2.0, 0.5
     road = damperx.SineRoad(amplitude=amp, wavelength=lam, phase_deg=90.0)
     car = hardware_car(tyre_footprint=l)
     seen = damperx.SineRoad(amplitude=amp * np.sinc(l / lam), wavelength=lam, phase_deg=90.0)
@@ -176,6 +176,7 @@ def test_a_measured_profile_under_a_footprint_is_averaged_exactly():
     assert np.max(np.abs(run.road[:, 0] - h.max() * np.sin(2 * np.pi * xf / lam))) > 20 * bound
 
 
+@tyre_pulls  # the 8 cm bump lifts the wheels: the road they are given is what is tested
 def test_a_bump_under_a_footprint_is_its_moving_average():
     # The paper-style bump (8 cm, 0.5 m ramps, 0.3 m top) under a 0.2 m footprint: the road the
     # wheels record against quad's mean of the trapezoid over [x - l/2, x + l/2].
@@ -202,7 +203,8 @@ def test_iso_road_under_a_footprint_has_psd_gd_times_sinc_squared():
     # Welch PSD of the front-left height a car with a 0.3 m footprint drives (40 roads x 20 s
     # at 1 kHz, stationary start, no fade) against Gd(n) sinc^2(n l) / v written here (n =
     # f / v, class C: Gd(n0) = 256e-6 m^3, w = 2), times the grid's interpolation factor:
-    # within 8 % around 1, 5, 20 and 40 Hz, where sinc^2 is 0.9997 .. 0.255.
+    # within 8 % around 1, 5, 20, 40 and 50 Hz, where sinc^2 is 0.9997 .. 0.098 (measured:
+    # 0.97 to 1.02; against Gd alone, 0.26 at 40 Hz).
     from scipy.signal import welch
 
     l, dt = 0.3, 1e-3
@@ -216,10 +218,12 @@ def test_iso_road_under_a_footprint_has_psd_gd_times_sinc_squared():
     n = f[1:] / SPEED
     gd = 256e-6 * (n / 0.1) ** -2.0 * linear.interpolation_gain(n, road.grid_dx)
     model = np.concatenate([[np.nan], gd * np.sinc(n * l) ** 2 / SPEED])
-    for fc in (1.0, 5.0, 20.0, 40.0):
+    for fc in (1.0, 5.0, 20.0, 40.0, 50.0):
         sel = (f > fc * 0.9) & (f < fc * 1.1)
         ratio = p[sel].mean() / model[sel].mean()
         assert abs(ratio - 1) < 0.08, f"{fc} Hz: {ratio:.3f}"
+    sel = (f > 36.0) & (f < 44.0)
+    assert p[sel].mean() / (model[sel] / np.sinc(f[sel] / SPEED * l) ** 2).mean() < 0.5
     # the road response random_response integrates is that PSD too
     rr = linear.random_response(car, damperx.PD(), road, SPEED, outputs=["heave"])
     n_rr = rr.f / SPEED
@@ -231,27 +235,34 @@ def test_iso_road_under_a_footprint_has_psd_gd_times_sinc_squared():
 @tyre_pulls
 def test_random_response_with_bars_tyres_and_footprint_matches_batch():
     # The paper's car (undamped wheels: a rest start would be far from stationary over 10 s)
-    # with bars, per-axle tyres and a 0.3 m footprint under Table 2 LMFC: 600 class-C roads,
+    # with bars, per-axle tyres and a 0.3 m footprint under Table 2 LMFC: 400 class-C roads,
     # stationary start, 10 s. Each metric's mean of squares within 3 standard errors of
-    # random_response; the same data reject random_response without the footprint.
+    # random_response; and on the same roads without the footprint, the paired change of each
+    # mean square within 3 standard errors of random_response's change, which the data
+    # resolve (the tyre loads' change is many standard errors from 0).
     car = damperx.Vehicle(mu=(62.0, 54.0), kt=(2.0e5, 1.8e5), arb_front=18000.0,
                           arb_rear=8000.0, tyre_footprint=0.3)  # fmt: skip
+    point = car.replace(tyre_footprint=0.0)
     ctrl = damperx.LMFC()
     road = damperx.ISO8608Road("C")
-    n = 600
+    n = 400
     b = damperx.batch(car, ctrl, road, n, seed=13, duration=10.0, progress=False)
+    b0 = damperx.batch(point, ctrl, road, n, seed=13, duration=10.0, progress=False)
     assert b.meta["start"] == "stationary"
     th = linear.random_response(car, ctrl, road, SPEED).metrics()
-    point = linear.random_response(car.replace(tyre_footprint=0.0), ctrl, road, SPEED).metrics()
-    z_point = []
+    th0 = linear.random_response(point, ctrl, road, SPEED).metrics()
+    resolved = {}
     for col in ("heave_rms", "roll_rms", "seat_aw", "roll_aw", "travel_rms_fl",
                 "travel_rms_rr", "tyre_load_rms_fl", "tyre_load_rms_rl", "force_rms_fr"):
         sq = b.metrics[col].to_numpy() ** 2
-        se = sq.std(ddof=1) / np.sqrt(n)
-        z = (sq.mean() - th[col] ** 2) / se
+        z = (sq.mean() - th[col] ** 2) / (sq.std(ddof=1) / np.sqrt(n))
         assert abs(z) < 3.0, f"{col}: z = {z:.2f}"
-        z_point.append(abs(sq.mean() - point[col] ** 2) / se)
-    assert max(z_point) > 6.0, z_point
+        d = sq - b0.metrics[col].to_numpy() ** 2
+        se = d.std(ddof=1) / np.sqrt(n)
+        z = (d.mean() - (th[col] ** 2 - th0[col] ** 2)) / se
+        assert abs(z) < 3.0, f"{col}: paired change z = {z:.2f}"
+        resolved[col] = abs(d.mean()) / se
+    assert min(resolved["tyre_load_rms_fl"], resolved["tyre_load_rms_rl"]) > 10.0, resolved
 
 
 def test_sine_stationary_start_with_bars_and_footprint():
