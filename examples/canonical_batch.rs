@@ -24,8 +24,16 @@ fn main() {
     let spec = Iso8608::iso(RoadClass::C, Coherence::Isotropic { track_width: 1.59 }).unwrap();
     let batch = Batch {
         vehicles: vec![Vehicle {
-            arb_front: if std::env::var("ARB").is_ok() { 20e3 } else { 0.0 },
-            arb_rear: if std::env::var("ARB").is_ok() { 12e3 } else { 0.0 },
+            arb_front: if std::env::var("ARB").is_ok() {
+                20e3
+            } else {
+                0.0
+            },
+            arb_rear: if std::env::var("ARB").is_ok() {
+                12e3
+            } else {
+                0.0
+            },
             tyre_footprint: std::env::var("FOOTPRINT").map_or(0.0, |l| l.parse().unwrap()),
             ..Vehicle::default()
         }],

@@ -504,7 +504,10 @@ impl Batch {
             // The rule applies to the road as each car's tyres see it, at that car's speed.
             let mut last = None;
             for i in 0..self.vehicles.len().max(self.speeds.len()) {
-                let (l, v) = (pick(&self.vehicles, i).tyre_footprint, *pick(&self.speeds, i));
+                let (l, v) = (
+                    pick(&self.vehicles, i).tyre_footprint,
+                    *pick(&self.speeds, i),
+                );
                 if last != Some((l.to_bits(), v.to_bits())) {
                     let seen = SeenRoad::new(road, l)?;
                     crate::road::check_resolved(&seen, v, self.dt)?;
@@ -1034,7 +1037,14 @@ impl Batch {
             traces: &mut [Vec::new()],
         };
         let seen = SeenRoads::new(self)?;
-        self.run_group::<f64>(i..i + 1, &seen, &mut scratch, None, Some(&mut traces), slots)?;
+        self.run_group::<f64>(
+            i..i + 1,
+            &seen,
+            &mut scratch,
+            None,
+            Some(&mut traces),
+            slots,
+        )?;
         Ok((traces, row, div))
     }
 }

@@ -230,8 +230,13 @@ pub fn stationary_state(
         AnyRoad::Sine(_) => {
             let seen = SeenRoad::new(road, vehicle.tyre_footprint)?;
             let sine = seen.sine().expect("a sine road is seen as a sine");
-            Ok(StationaryResponse::new(vehicle, controller, actuator)?
-                .state_for_sine(sine, speed, vehicle.wheelbase()))
+            Ok(
+                StationaryResponse::new(vehicle, controller, actuator)?.state_for_sine(
+                    sine,
+                    speed,
+                    vehicle.wheelbase(),
+                ),
+            )
         }
         AnyRoad::Bump(_) | AnyRoad::Profile(_) => Err(Error::invalid(
             "start",

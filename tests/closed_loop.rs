@@ -100,7 +100,12 @@ fn lmfc_state_space_is_model_md() {
     let c =
         Controller::Lmfc(Lmfc::design_per_mode(law.kp, law.kd, law.am, law.bm, law.km).unwrap());
     check_state_space(&damped_car(), &c, &law, "LMFC, damped car");
-    check_state_space(&hardware_car(), &c, &law, "LMFC, anti-roll bars, per-axle tyres");
+    check_state_space(
+        &hardware_car(),
+        &c,
+        &law,
+        "LMFC, anti-roll bars, per-axle tyres",
+    );
     // And the paper's car with Table 2's gains.
     let table2 = table2();
     let c = Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap());
@@ -128,7 +133,12 @@ fn pd_and_passive_state_space_is_model_md() {
     };
     check_state_space(&damped_car(), &Controller::Passive, &passive, "passive");
     let car = hardware_car();
-    check_state_space(&car, &Controller::Passive, &passive, "passive, anti-roll bars");
+    check_state_space(
+        &car,
+        &Controller::Passive,
+        &passive,
+        "passive, anti-roll bars",
+    );
 }
 
 /// Small deterministic numbers in [-1, 1) (xorshift64*), for states and inputs.

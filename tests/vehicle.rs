@@ -91,10 +91,13 @@ fn bad_cars_name_the_field() {
     assert_eq!(name(Vehicle { ms: 0.0, ..d }), "ms");
     assert_eq!(name(Vehicle { iyy: f64::NAN, ..d }), "iyy");
     assert_eq!(name(Vehicle { track: -1.0, ..d }), "track");
-    assert_eq!(name(Vehicle {
+    assert_eq!(
+        name(Vehicle {
             ct: (-1.0).into(),
             ..d
-        }), "ct");
+        }),
+        "ct"
+    );
     assert_eq!(
         name(Vehicle {
             travel_limit: Some(0.0),
@@ -110,8 +113,20 @@ fn bad_cars_name_the_field() {
         "bump_stop_stiffness"
     );
     for (field, car) in [
-        ("arb_front", Vehicle { arb_front: -1.0, ..d }),
-        ("arb_rear", Vehicle { arb_rear: f64::NAN, ..d }),
+        (
+            "arb_front",
+            Vehicle {
+                arb_front: -1.0,
+                ..d
+            },
+        ),
+        (
+            "arb_rear",
+            Vehicle {
+                arb_rear: f64::NAN,
+                ..d
+            },
+        ),
         (
             "tyre_footprint",
             Vehicle {

@@ -117,12 +117,10 @@ impl Road for AveragedProfile<'_> {
 
     fn shortest_wavelength(&self) -> Option<ShortestWavelength> {
         let dx = self.road.min_spacing();
-        self.road
-            .shortest_wavelength()
-            .map(|_| ShortestWavelength {
-                wavelength: 2.0 * box_rise(&[dx, dx, self.l]),
-                feature: Feature::AveragedSpacing { footprint: self.l },
-            })
+        self.road.shortest_wavelength().map(|_| ShortestWavelength {
+            wavelength: 2.0 * box_rise(&[dx, dx, self.l]),
+            feature: Feature::AveragedSpacing { footprint: self.l },
+        })
     }
 }
 
@@ -236,12 +234,20 @@ mod tests {
                 let x = 0.5 + i as f64 * 0.0113;
                 let s = seen.sample(x);
                 let want = mean(&|u| bump.sample(u).left, x, l, &kinks, 4);
-                assert!((s.left - want).abs() < 1e-14, "l {l} x {x}: {} {want}", s.left);
+                assert!(
+                    (s.left - want).abs() < 1e-14,
+                    "l {l} x {x}: {} {want}",
+                    s.left
+                );
                 assert_eq!((s.right, s.right_slope), (0.0, 0.0));
                 let h = 1e-6;
                 let d = (seen.sample(x + h).left - seen.sample(x - h).left) / (2.0 * h);
                 // The average's slope is continuous: the difference is O(h) off near its kinks.
-                assert!((d - s.left_slope).abs() < 1e-5, "l {l} x {x}: {d} {}", s.left_slope);
+                assert!(
+                    (d - s.left_slope).abs() < 1e-5,
+                    "l {l} x {x}: {d} {}",
+                    s.left_slope
+                );
             }
         }
     }
@@ -337,7 +343,10 @@ mod tests {
         assert!(e.to_string().contains("footprint"), "{e}");
         // A sine keeps its wavelength; a flat road has none.
         let sine = AnyRoad::Sine(SineRoad::new(0.01, 2.0, 0.0).unwrap());
-        let s = SeenRoad::new(&sine, 0.3).unwrap().shortest_wavelength().unwrap();
+        let s = SeenRoad::new(&sine, 0.3)
+            .unwrap()
+            .shortest_wavelength()
+            .unwrap();
         assert_eq!(s.wavelength, 2.0);
         assert!(SeenRoad::new(&AnyRoad::Flat, 0.3)
             .unwrap()

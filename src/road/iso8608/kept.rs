@@ -136,11 +136,18 @@ pub fn generate_into(
         lines: RoadLines::default(),
         profile: TwoTrackProfile::default(),
     };
-    let wide = gen
-        .stretch(union.0, union.1)
-        .and_then(|w| {
-            generate(gen, seed, index, footprint, union, &mut k.lines, &mut k.profile).map(|()| w)
-        });
+    let wide = gen.stretch(union.0, union.1).and_then(|w| {
+        generate(
+            gen,
+            seed,
+            index,
+            footprint,
+            union,
+            &mut k.lines,
+            &mut k.profile,
+        )
+        .map(|()| w)
+    });
     let Ok(wide) = wide else {
         // The union is too long to synthesise: the stretch asked for alone, not kept.
         generate(gen, seed, index, footprint, (x_lo, x_hi), lines, out)?;
@@ -302,10 +309,26 @@ mod tests {
         let mut pf = TwoTrackProfile::default();
         ga.synthesize_into(&lf, -2.6, 220.0, &mut pf).unwrap();
         for _ in 0..2 {
-            generate_into(&mut ga, (7, 3, 0.2), (-2.6, 220.0), true, &mut lines, &mut out).unwrap();
+            generate_into(
+                &mut ga,
+                (7, 3, 0.2),
+                (-2.6, 220.0),
+                true,
+                &mut lines,
+                &mut out,
+            )
+            .unwrap();
             assert_eq!(bits(&lines, &out), bits(&lf, &pf));
         }
-        generate_into(&mut ga, (7, 3, 0.0), (-2.6, 220.0), true, &mut lines, &mut out).unwrap();
+        generate_into(
+            &mut ga,
+            (7, 3, 0.0),
+            (-2.6, 220.0),
+            true,
+            &mut lines,
+            &mut out,
+        )
+        .unwrap();
         let (fl, fp) = fresh(a, 7, 3, (-2.6, 220.0));
         assert_eq!(bits(&lines, &out), bits(&fl, &fp));
         forget();
