@@ -4,7 +4,10 @@
 //!
 //! The matrices are those of the linear model: every wheel on the road and every suspension
 //! within its travel limit (a unilateral tyre and the bump stops are inactive there, see
-//! [`Vehicle::linearised`]). What lies beyond is for the simulation, not for this module.
+//! [`Vehicle::linearised`]). What lies beyond is for the simulation, not for this module. The
+//! car's anti-roll bars and per-axle wheels and tyres are linear, so they are in the matrices
+//! as the kernel has them; a tyre footprint acts on the road inputs (the road under each wheel
+//! is the averaged one), not on the matrices.
 
 use nalgebra::{Complex, DMatrix};
 

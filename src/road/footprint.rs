@@ -68,7 +68,9 @@ pub struct AveragedBump {
 }
 
 impl Road for AveragedBump {
-    #[inline]
+    // Out of line: [`SeenRoad::sample`] is inlined into the march, and only its point-contact
+    // arm should be (see there).
+    #[inline(never)]
     fn sample(&self, x: f64) -> TrackSample {
         let (a, b) = (x - 0.5 * self.l, x + 0.5 * self.l);
         let h = (self.bump.integral(b) - self.bump.integral(a)) / self.l;
@@ -101,7 +103,7 @@ pub struct AveragedProfile<'a> {
 }
 
 impl Road for AveragedProfile<'_> {
-    #[inline]
+    #[inline(never)]
     fn sample(&self, x: f64) -> TrackSample {
         let p = self.road;
         let [ia, ha] = p.integral_and_height(&self.cum, x - 0.5 * self.l);
@@ -129,8 +131,9 @@ impl Road for AveragedProfile<'_> {
 pub enum SeenRoad<'a> {
     /// Point contact (`l = 0`), or a flat road: the road itself.
     Point(&'a AnyRoad),
-    /// A sine under a footprint: the sine of amplitude `A sinc(l / lambda)`.
-    Sine(SineRoad),
+    /// A sine under a footprint: the sine of amplitude `A sinc(l / lambda)` (an
+    /// [`AnyRoad::Sine`], so it is sampled as the point-contact sine is).
+    Sine(AnyRoad),
     Bump(AveragedBump),
     Profile(AveragedProfile<'a>),
 }
@@ -144,10 +147,10 @@ impl<'a> SeenRoad<'a> {
         }
         Ok(match road {
             AnyRoad::Flat => SeenRoad::Point(road),
-            AnyRoad::Sine(s) => SeenRoad::Sine(SineRoad {
+            AnyRoad::Sine(s) => SeenRoad::Sine(AnyRoad::Sine(SineRoad {
                 amplitude: s.amplitude * footprint_gain(1.0 / s.wavelength, l),
                 ..*s
-            }),
+            })),
             AnyRoad::Bump(b) => SeenRoad::Bump(AveragedBump { bump: *b, l }),
             AnyRoad::Profile(p) => SeenRoad::Profile(AveragedProfile {
                 road: p,
@@ -160,18 +163,21 @@ impl<'a> SeenRoad<'a> {
     /// The sine the wheels see, on a sine road (for its stationary start).
     pub fn sine(&self) -> Option<&SineRoad> {
         match self {
-            SeenRoad::Point(AnyRoad::Sine(s)) | SeenRoad::Sine(s) => Some(s),
+            SeenRoad::Point(AnyRoad::Sine(s)) | SeenRoad::Sine(AnyRoad::Sine(s)) => Some(s),
             _ => None,
         }
     }
 }
 
 impl Road for SeenRoad<'_> {
-    #[inline]
+    // Inlined, so point contact (the paper's, and every car without a footprint) costs one
+    // discriminant test over the road itself: out of line, this dispatch made a batch on a
+    // flat road ~12 % slower (perf: the time in the road's sample grew by 75 %).
+    #[inline(always)]
     fn sample(&self, x: f64) -> TrackSample {
         match self {
             SeenRoad::Point(r) => r.sample(x),
-            SeenRoad::Sine(s) => s.sample(x),
+            SeenRoad::Sine(r) => r.sample(x),
             SeenRoad::Bump(b) => b.sample(x),
             SeenRoad::Profile(p) => p.sample(x),
         }
@@ -180,7 +186,7 @@ impl Road for SeenRoad<'_> {
     fn shortest_wavelength(&self) -> Option<ShortestWavelength> {
         match self {
             SeenRoad::Point(r) => r.shortest_wavelength(),
-            SeenRoad::Sine(s) => s.shortest_wavelength(),
+            SeenRoad::Sine(r) => r.shortest_wavelength(),
             SeenRoad::Bump(b) => b.shortest_wavelength(),
             SeenRoad::Profile(p) => p.shortest_wavelength(),
         }
