@@ -35,6 +35,8 @@ pub trait Real:
     fn abs(self) -> Self;
     /// Per-lane maximum; a NaN in `self` is kept (so a diverged lane stays visibly NaN).
     fn max(self, o: Self) -> Self;
+    /// Per-lane minimum; a NaN in `self` is kept.
+    fn min(self, o: Self) -> Self;
     /// Clamps to `[-limit, limit]` per lane (`limit` may be infinite); NaN stays NaN.
     fn clamp_sym(self, limit: Self) -> Self;
     /// 1.0 where `|self| >= limit`, else 0.0, per lane.
@@ -82,6 +84,14 @@ impl Real for f64 {
     #[inline(always)]
     fn max(self, o: Self) -> Self {
         max_keep_nan(self, o)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        if self <= o || self.is_nan() {
+            self
+        } else {
+            o
+        }
     }
     #[inline(always)]
     fn clamp_sym(self, limit: Self) -> Self {
@@ -148,6 +158,10 @@ macro_rules! wide_real {
             #[inline(always)]
             fn max(self, o: Self) -> Self {
                 (self.simd_ge(o) | self.is_nan()).bitselect(self, o)
+            }
+            #[inline(always)]
+            fn min(self, o: Self) -> Self {
+                (self.simd_le(o) | self.is_nan()).bitselect(self, o)
             }
             #[inline(always)]
             fn clamp_sym(self, limit: Self) -> Self {

@@ -10,6 +10,7 @@
 pub mod actuator;
 pub mod comfort;
 pub mod controller;
+pub mod damper;
 pub mod dynamics;
 pub mod ensemble;
 pub mod error;
@@ -25,6 +26,7 @@ pub mod stationary;
 pub mod vehicle;
 
 pub use controller::{Controller, Lmfc, Pd, Reference};
+pub use damper::Damper;
 pub use error::{Error, Result};
 pub use road::{AnyRoad, BumpRoad, ProfileRoad, Road, SineRoad};
 pub use run::{simulate, Timing, Traces};

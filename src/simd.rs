@@ -507,6 +507,11 @@ mod x86 {
             })
         }
         #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            // -max(-a, -b): the sign flips are exact, and max keeps a NaN of its first operand.
+            -(-self).max(-o)
+        }
+        #[inline(always)]
         fn clamp_sym(self, limit: Self) -> Self {
             let lo = Self::map4(self, -limit, -limit, self, |a, b, y, n| unsafe {
                 R::select_lt(a, b, y, n)

@@ -33,6 +33,7 @@
 //! wheels of its axle too (the wheel forces are `-F_i`), is linear, and so is part of every
 //! linear analysis (`crate::linear`) and of the stationary start.
 
+use crate::damper::Damper;
 use crate::error::{check_non_negative, check_positive, Error, Result};
 
 /// Number of plant states: heave, pitch, roll and four wheels, each with its rate.
@@ -190,6 +191,10 @@ pub struct Vehicle {
     /// Length of the tyre's contact with the road, m (0: point contact, the paper): each wheel
     /// sees the road averaged over `[x - l/2, x + l/2]` ([`crate::road::footprint`]).
     pub tyre_footprint: f64,
+    /// The front dampers' force-velocity curve, in place of `csf` (`None`: the linear `csf`).
+    pub damper_front: Option<Damper>,
+    /// The rear dampers' curve, in place of `csr`.
+    pub damper_rear: Option<Damper>,
 }
 
 impl Default for Vehicle {
@@ -214,6 +219,8 @@ impl Default for Vehicle {
             arb_front: 0.0,
             arb_rear: 0.0,
             tyre_footprint: 0.0,
+            damper_front: None,
+            damper_rear: None,
         }
     }
 }
@@ -252,16 +259,52 @@ impl Vehicle {
             check_positive("travel_limit", limit)?;
         }
         check_positive("bump_stop_stiffness", self.bump_stop_stiffness)?;
+        for (curve, name, rate, rate_name) in [
+            (&self.damper_front, "damper_front", self.csf, "csf"),
+            (&self.damper_rear, "damper_rear", self.csr, "csr"),
+        ] {
+            if curve.is_some() && rate != 0.0 {
+                return Err(Error::invalid(
+                    name,
+                    format!("a curve with {rate_name} = {rate}"),
+                    format!("either {name} or {rate_name} for one axle, not both"),
+                ));
+            }
+        }
         Ok(())
     }
 
-    /// The same car with a linear tyre and unlimited travel: the model that holds while every
-    /// wheel is on the road and every suspension within its limits, which linear analysis
-    /// (`crate::linear`) describes.
+    /// The dampers' curve on each axle (front, rear): the given one, or the linear `csf`/`csr`.
+    pub fn damper_curves(&self) -> [Damper; 2] {
+        let curve = |c: &Option<Damper>, rate: f64| c.unwrap_or_else(|| Damper::line(rate));
+        [
+            curve(&self.damper_front, self.csf),
+            curve(&self.damper_rear, self.csr),
+        ]
+    }
+
+    /// Whether some axle's damper curve is not a straight line (the kernel then evaluates the
+    /// curves, and linear analysis linearises them).
+    pub fn has_damper_curves(&self) -> bool {
+        [&self.damper_front, &self.damper_rear]
+            .into_iter()
+            .flatten()
+            .any(|d| !d.is_linear())
+    }
+
+    /// The same car with a linear tyre, unlimited travel and each damper curve replaced by its
+    /// small-signal rate ([`Damper::small_signal_rate`]): the model that holds while every wheel
+    /// is on the road, every suspension within its limits and every damper near rest, which
+    /// linear analysis (`crate::linear`) describes.
     pub fn linearised(&self) -> Vehicle {
+        let [front, rear] = self.damper_curves();
         Vehicle {
             tyre: TyreModel::Linear,
             travel_limit: None,
+            csf: front.small_signal_rate(),
+            csr: rear.small_signal_rate(),
+            damper_front: None,
+            damper_rear: None,
             ..*self
         }
     }
@@ -299,9 +342,14 @@ impl Vehicle {
         [self.ksf, self.ksf, self.ksr, self.ksr]
     }
 
-    /// Passive damper rate per corner.
+    /// Passive damper rate per corner: `csf`/`csr`, or a curve's small-signal rate.
     pub fn damper(&self) -> [f64; 4] {
-        [self.csf, self.csf, self.csr, self.csr]
+        let rate = |c: &Option<Damper>, r: f64| c.map_or(r, |d| d.small_signal_rate());
+        let (f, r) = (
+            rate(&self.damper_front, self.csf),
+            rate(&self.damper_rear, self.csr),
+        );
+        [f, f, r, r]
     }
 
     /// The anti-roll bars' rate on the travel difference of their axle, `K / w^2` (N/m),

@@ -1,6 +1,7 @@
 //! The vehicle spec (the fields of `damperx.Vehicle`, SI units) and its native handle.
 
 use damperx::{
+    damper::Damper,
     metrics,
     vehicle::{PerAxle, TyreModel},
     Vehicle,
@@ -22,6 +23,20 @@ impl From<AxleSpec> for PerAxle {
             AxleSpec::Both(v) => PerAxle::both(v),
             AxleSpec::Pair((front, rear)) => PerAxle { front, rear },
         }
+    }
+}
+
+/// `damperx.Damper` as `dataclasses.asdict` gives it: the table, m/s and N.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+pub struct DamperSpec {
+    velocity: Vec<f64>,
+    force: Vec<f64>,
+}
+
+impl DamperSpec {
+    pub fn build(&self) -> PyResult<Damper> {
+        Damper::new(&self.velocity, &self.force).py_err()
     }
 }
 
@@ -48,6 +63,10 @@ pub struct VehicleSpec {
     arb_front: f64,
     arb_rear: f64,
     tyre_footprint: f64,
+    #[pyo3(default)]
+    damper_front: Option<DamperSpec>,
+    #[pyo3(default)]
+    damper_rear: Option<DamperSpec>,
 }
 
 impl VehicleSpec {
@@ -72,6 +91,8 @@ impl VehicleSpec {
             arb_front: self.arb_front,
             arb_rear: self.arb_rear,
             tyre_footprint: self.tyre_footprint,
+            damper_front: self.damper_front.as_ref().map(DamperSpec::build).transpose()?,
+            damper_rear: self.damper_rear.as_ref().map(DamperSpec::build).transpose()?,
         };
         v.validate().py_err()?;
         Ok(v)
