@@ -1,10 +1,63 @@
 //! Real actuators and sensors (the paper's future work), all optional and off by default:
-//! force saturation, a first-order force lag with an optional rate limit, and seeded
-//! band-limited noise on the measured body states.
+//! force saturation, a first-order force lag with an optional rate limit, a semi-active damper
+//! in place of the force actuator, and seeded band-limited noise on the measured body states.
+//!
+//! # Semi-active dampers
+//! A continuously variable damper (a CDC valve, MR fluid) at each corner, [`SemiActive`]: it
+//! can only resist the motion, `f_i = -c_i v_i` with `c_min <= c_i <= c_max` and `v_i` the
+//! extension rate of `d_i = zb_i - zu_i` (MODEL.md), so its force lies in the band between
+//! `-c_min v_i` and `-c_max v_i`. Every controller's force demand `u_i` is met by the achievable
+//! force nearest to it (the "clipped" law):
+//!
+//! ```text
+//! f_i = clamp(u_i, min(-c_min v_i, -c_max v_i), max(-c_min v_i, -c_max v_i))
+//! ```
+//!
+//! With a `response_time` tau > 0 the coefficient is a state that follows its command through
+//! a first-order lag, `dc_i/dt = (c*_i - c_i) / tau`, the command `c*_i = clamp(-u_i / v_i,
+//! c_min, c_max)` the coefficient whose force is nearest the demand (held, `dc/dt = 0`, at
+//! `v_i = 0`, where every coefficient gives the same zero force), and `f_i = -c_i v_i`.
+//! A run starts with every coefficient at `c_min` (the valve's rest setting), which the lag
+//! forgets within a few `tau` (10-20 ms for real valves).
 
 use crate::error::{check_non_negative, check_positive, Error, Result};
 use crate::road::MIN_STEPS_PER_PERIOD;
 use std::f64::consts::{FRAC_1_SQRT_2, PI, SQRT_2};
+
+/// A semi-active damper at each corner (module docs): coefficients in N s/m, `response_time`
+/// in s (0: the coefficient follows its command instantly).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SemiActive {
+    pub c_min: f64,
+    pub c_max: f64,
+    pub response_time: f64,
+}
+
+impl SemiActive {
+    /// Errors name `c_min`, `c_max` or `response_time`.
+    pub fn new(c_min: f64, c_max: f64, response_time: f64) -> Result<Self> {
+        check_non_negative("c_min", c_min)?;
+        check_positive("c_max", c_max)?;
+        if c_max < c_min {
+            return Err(Error::invalid(
+                "c_max",
+                c_max,
+                format!("c_max >= c_min = {c_min}"),
+            ));
+        }
+        check_non_negative("response_time", response_time)?;
+        Ok(SemiActive {
+            c_min,
+            c_max,
+            response_time,
+        })
+    }
+
+    /// Whether the coefficient lags its command (it is then a state of the run).
+    pub fn has_lag(&self) -> bool {
+        self.response_time > 0.0
+    }
+}
 
 /// Actuator limits, the same at the four corners.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -17,6 +70,9 @@ pub struct Actuator {
     /// Largest |dF/dt|, N/s (`f64::INFINITY`: none); acts on the lagged force, so it needs a
     /// bandwidth.
     pub rate_limit: f64,
+    /// A semi-active damper in place of the force actuator (`None`: the force actuator above).
+    /// The other fields are then unlimited and lag-free ([`Actuator::semi_active`]).
+    pub semi_active: Option<SemiActive>,
 }
 
 impl Default for Actuator {
@@ -31,7 +87,33 @@ impl Actuator {
         saturation: f64::INFINITY,
         bandwidth: None,
         rate_limit: f64::INFINITY,
+        semi_active: None,
     };
+
+    /// Semi-active dampers at the four corners in place of force actuators.
+    pub fn semi_active(device: SemiActive) -> Self {
+        Actuator {
+            semi_active: Some(device),
+            ..Actuator::IDEAL
+        }
+    }
+
+    /// The force actuator that the linear part of the loop has: saturation, rate limit and
+    /// a semi-active damper's range all inactive (the demand is met), the lag kept.
+    pub fn unlimited(&self) -> Self {
+        Actuator {
+            saturation: f64::INFINITY,
+            rate_limit: f64::INFINITY,
+            semi_active: None,
+            ..*self
+        }
+    }
+
+    /// Whether the force is not simply the (lagged) demand somewhere: saturation, a rate limit
+    /// or a semi-active damper.
+    pub fn is_limited(&self) -> bool {
+        self.saturation.is_finite() || self.rate_limit.is_finite() || self.semi_active.is_some()
+    }
 
     pub fn new(
         saturation: Option<f64>,
@@ -58,6 +140,7 @@ impl Actuator {
             saturation: saturation.unwrap_or(f64::INFINITY),
             bandwidth,
             rate_limit: rate_limit.unwrap_or(f64::INFINITY),
+            semi_active: None,
         })
     }
 

@@ -186,6 +186,19 @@ pub enum Controller {
     Skyhook {
         c_sky: f64,
     },
+    /// Groundhook damping: each actuator pushes against the absolute vertical velocity of its
+    /// wheel, so the force on the wheel is `-c_ground dzu_i` and on the body `f_i = c_ground
+    /// dzu_i` (c_ground in N s/m): road holding rather than comfort.
+    Groundhook {
+        c_ground: f64,
+    },
+    /// The hybrid of the two, `f_i = -alpha c_sky dzb_i + (1 - alpha) c_ground dzu_i`, with
+    /// `0 <= alpha <= 1`: alpha = 1 is [`Controller::Skyhook`], 0 [`Controller::Groundhook`].
+    Hybrid {
+        c_sky: f64,
+        c_ground: f64,
+        alpha: f64,
+    },
     StateFeedback(StateFeedback),
     /// A user's linear output feedback with its own states.
     Lti(Arc<Lti>),
@@ -205,9 +218,11 @@ impl Controller {
                 l
             }
             Controller::Lmfc(lmfc) => lmfc.law,
-            Controller::Skyhook { .. } | Controller::StateFeedback(_) | Controller::Lti(_) => {
-                [ModeLaw::default(); 3]
-            }
+            Controller::Skyhook { .. }
+            | Controller::Groundhook { .. }
+            | Controller::Hybrid { .. }
+            | Controller::StateFeedback(_)
+            | Controller::Lti(_) => [ModeLaw::default(); 3],
         }
     }
 
@@ -215,16 +230,13 @@ impl Controller {
     /// rows built from the vehicle's geometry); `None` for the modal laws.
     pub fn state_gain(&self, v: &Vehicle) -> Option<[[f64; 14]; 4]> {
         match self {
-            Controller::Skyhook { c_sky } => {
-                let (l, s) = (v.levers(), v.sides());
-                let mut k = [[0.0; 14]; 4];
-                for i in 0..4 {
-                    k[i][1] = *c_sky;
-                    k[i][3] = c_sky * l[i];
-                    k[i][5] = c_sky * s[i];
-                }
-                Some(k)
-            }
+            Controller::Skyhook { c_sky } => Some(hook_gain(v, *c_sky, 0.0)),
+            Controller::Groundhook { c_ground } => Some(hook_gain(v, 0.0, *c_ground)),
+            Controller::Hybrid {
+                c_sky,
+                c_ground,
+                alpha,
+            } => Some(hook_gain(v, alpha * c_sky, (1.0 - alpha) * c_ground)),
             Controller::StateFeedback(sf) => Some(sf.k),
             _ => None,
         }
@@ -232,12 +244,31 @@ impl Controller {
 
     /// Checks the parameters of the state-feedback laws.
     pub fn validate(&self) -> Result<()> {
-        if let Controller::Skyhook { c_sky } = self {
-            if !(c_sky.is_finite() && *c_sky >= 0.0) {
-                return Err(Error::invalid("c_sky", c_sky, "a finite number >= 0"));
+        let rate = |name: &str, c: f64| {
+            if c.is_finite() && c >= 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(name, c, "a finite number >= 0"))
             }
+        };
+        match *self {
+            Controller::Skyhook { c_sky } => rate("c_sky", c_sky),
+            Controller::Groundhook { c_ground } => rate("c_ground", c_ground),
+            Controller::Hybrid {
+                c_sky,
+                c_ground,
+                alpha,
+            } => {
+                rate("c_sky", c_sky)?;
+                rate("c_ground", c_ground)?;
+                if (0.0..=1.0).contains(&alpha) {
+                    Ok(())
+                } else {
+                    Err(Error::invalid("alpha", alpha, "0 <= alpha <= 1"))
+                }
+            }
+            _ => Ok(()),
         }
-        Ok(())
     }
 
     /// Whether the controller carries reference-model states.
@@ -290,7 +321,10 @@ impl Controller {
         };
         match self {
             Controller::Lti(l) => Ok((**l).clone()),
-            Controller::Skyhook { .. } | Controller::StateFeedback(_) => {
+            Controller::Skyhook { .. }
+            | Controller::Groundhook { .. }
+            | Controller::Hybrid { .. }
+            | Controller::StateFeedback(_) => {
                 let k = self.state_gain(vehicle).expect("a state-feedback law");
                 forces(&k)
             }
@@ -328,10 +362,26 @@ impl Controller {
             Controller::Pd(_) => "pd",
             Controller::Lmfc(_) => "lmfc",
             Controller::Skyhook { .. } => "skyhook",
+            Controller::Groundhook { .. } => "groundhook",
+            Controller::Hybrid { .. } => "hybrid",
             Controller::StateFeedback(_) => "state_feedback",
             Controller::Lti(_) => "lti",
         }
     }
+}
+
+/// `f = -K x` of the sky- and groundhook family: `f_i = -sky dzb_i + ground dzu_i`, with
+/// `dzb_i = dz + l_i dtheta + s_i dphi` the body point above corner i.
+fn hook_gain(v: &Vehicle, sky: f64, ground: f64) -> [[f64; 14]; 4] {
+    let (l, s) = (v.levers(), v.sides());
+    let mut k = [[0.0; 14]; 4];
+    for i in 0..4 {
+        k[i][1] = sky;
+        k[i][3] = sky * l[i];
+        k[i][5] = sky * s[i];
+        k[i][7 + 2 * i] = -ground;
+    }
+    k
 }
 
 /// Demanded heave (m), pitch and roll (rad) as a function of time: piecewise linear through

@@ -16,6 +16,13 @@
 //! F_i, with `d_i = zb_i - zu_i`). Both forces are continuous in the state, so fixed-step RK4
 //! stays convergent across contact changes, at second order at the step holding the change.
 //!
+//! Damper curves ([`crate::damper`]) are evaluated in their hinge form, one `max` or `min`
+//! per knee and no branch, only when some lane's curve is not a straight line; a lane with a
+//! linear damper among them gets `c max(v, 0) + c min(v, 0)`, which is `c v`. A semi-active
+//! damper ([`crate::actuator::SemiActive`]) turns each corner's force demand into the nearest
+//! force it can produce; its coefficient is a state in the lagged-force slots when it has a
+//! response time.
+//!
 //! Anti-roll bars (linear: `-(K / w^2) (d_i - d_j)` on F_i, j the other corner of the axle,
 //! [`crate::vehicle`]) are evaluated only when some lane has one; a lane without adds an
 //! exact `- 0`. A tyre footprint needs nothing here: it is in the road the wheel is given
@@ -24,6 +31,7 @@
 use crate::actuator::Actuator;
 use crate::controller::lti::{Lti, Measurement, MAX_ORDER};
 use crate::controller::{Controller, LtiOutputs, ModeLaw};
+use crate::damper::MAX_KNEES;
 use crate::lanes::Real;
 use crate::metrics::G;
 use crate::vehicle::{TyreModel, Vehicle, N_PLANT};
@@ -270,6 +278,106 @@ impl<T: Real> LtiLanes<T> {
     }
 }
 
+/// The forces at the four corners at one instant, N: what the actuator or semi-active damper
+/// delivers (`realised`, in the force statistics) and what the controller asked for (`demand`,
+/// written only for a semi-active damper, whose clip statistics compare the two).
+#[derive(Debug, Clone, Copy)]
+pub struct CornerForces<T> {
+    pub realised: [T; 4],
+    pub demand: [T; 4],
+}
+
+impl<T: Real> CornerForces<T> {
+    pub fn zero() -> Self {
+        let z = T::splat(0.0);
+        CornerForces {
+            realised: [z; 4],
+            demand: [z; 4],
+        }
+    }
+}
+
+/// One knee of every corner's damper curve, per lane: `D max(v - b, 0)` above zero, or
+/// `D min(v - b, 0)` below (a lane or corner with fewer knees pads with `D = 0`, `b = 0`,
+/// adding an exact 0).
+#[derive(Debug, Clone)]
+struct Knee<T> {
+    at: [T; 4],
+    change: [T; 4],
+}
+
+/// The damper curves of a lane group in hinge form ([`crate::damper`]).
+#[derive(Debug, Clone)]
+struct CurveLanes<T> {
+    rebound: [T; 4],
+    compression: [T; 4],
+    above: Vec<Knee<T>>,
+    below: Vec<Knee<T>>,
+}
+
+impl<T: Real> CurveLanes<T> {
+    fn new(cars: &[&Vehicle]) -> Self {
+        let hinges: Vec<[crate::damper::Hinges; 4]> = cars
+            .iter()
+            .map(|v| {
+                let [f, r] = v.damper_curves().map(|d| d.hinges());
+                [f.clone(), f, r.clone(), r]
+            })
+            .collect();
+        let corner = |g: &dyn Fn(&crate::damper::Hinges) -> f64| -> [T; 4] {
+            std::array::from_fn(|i| T::from_fn(|l| g(&hinges[l][i])))
+        };
+        let knees = |side: &dyn Fn(&crate::damper::Hinges) -> &Vec<(f64, f64)>| {
+            let n = hinges
+                .iter()
+                .flat_map(|h| h.iter().map(|c| side(c).len()))
+                .max()
+                .unwrap_or(0);
+            debug_assert!(n <= MAX_KNEES);
+            (0..n)
+                .map(|k| {
+                    let part =
+                        |j: usize| corner(&|h| side(h).get(k).map_or(0.0, |p| [p.0, p.1][j]));
+                    Knee {
+                        at: part(0),
+                        change: part(1),
+                    }
+                })
+                .collect::<Vec<_>>()
+        };
+        CurveLanes {
+            rebound: corner(&|h| h.rebound),
+            compression: corner(&|h| h.compression),
+            above: knees(&|h| &h.above),
+            below: knees(&|h| &h.below),
+        }
+    }
+
+    /// `F(v)` of corner `i`'s curve, N.
+    #[inline(always)]
+    fn force(&self, i: usize, v: T) -> T {
+        let zero = T::splat(0.0);
+        let mut f = self.rebound[i] * v.max(zero) + self.compression[i] * v.min(zero);
+        for k in &self.above {
+            f = f + k.change[i] * (v - k.at[i]).max(zero);
+        }
+        for k in &self.below {
+            f = f + k.change[i] * (v - k.at[i]).min(zero);
+        }
+        f
+    }
+}
+
+/// A semi-active damper's range and lag ([`crate::actuator::SemiActive`]), per lane.
+#[derive(Debug, Clone)]
+struct SemiLanes<T> {
+    c_min: T,
+    c_max: T,
+    /// `1 / response_time`, 1/s (unused without a lag).
+    inv_tau: T,
+    lag: bool,
+}
+
 /// Every coefficient of the closed loop, one value per lane, so lanes may differ in vehicle
 /// and controller (a sweep) while sharing one instruction stream.
 #[derive(Debug, Clone)]
@@ -323,6 +431,10 @@ pub struct Coeffs<T> {
     has_travel_limit: bool,
     /// Some lane runs a user's linear law (`None`: the LTI terms are not evaluated at all).
     lti: Option<Box<LtiLanes<T>>>,
+    /// Some lane's damper curve is not a straight line (`None`: the rates `c` serve).
+    curves: Option<Box<CurveLanes<T>>>,
+    /// Semi-active dampers in place of the force actuators.
+    semi: Option<SemiLanes<T>>,
 }
 
 impl<T: Real> Coeffs<T> {
@@ -380,10 +492,7 @@ impl<T: Real> Coeffs<T> {
             act_sat: T::splat(f64::INFINITY),
             has_lag: false,
             has_saturation: false,
-            has_dampers: (0..T::LANES).any(|l| {
-                let v = pairs(l).0;
-                v.csf != 0.0 || v.csr != 0.0
-            }),
+            has_dampers: (0..T::LANES).any(|l| pairs(l).0.damper() != [0.0; 4]),
             has_tyre_damping: (0..T::LANES).any(|l| pairs(l).0.ct.corners() != [0.0; 4]),
             has_roll_bars: (0..T::LANES).any(|l| pairs(l).0.has_roll_bars()),
             has_reference: true,
@@ -396,6 +505,13 @@ impl<T: Real> Coeffs<T> {
                     .any(|l| l.is_some())
                     .then(|| Box::new(LtiLanes::new(&laws)))
             },
+            curves: (0..T::LANES)
+                .any(|l| pairs(l).0.has_damper_curves())
+                .then(|| {
+                    let cars: Vec<&Vehicle> = (0..T::LANES).map(|l| pairs(l).0).collect();
+                    Box::new(CurveLanes::new(&cars))
+                }),
+            semi: None,
         }
     }
 
@@ -451,16 +567,77 @@ impl<T: Real> Coeffs<T> {
     /// Sets each lane's actuator. Lanes must agree on whether there is a lag (one instruction
     /// stream); `false` is returned, and nothing set, when they do not.
     pub fn set_actuators(&mut self, act: impl Fn(usize) -> Actuator) -> bool {
-        let lag = act(0).has_lag();
-        if (1..T::LANES).any(|l| act(l).has_lag() != lag) {
+        // The lagged-force slots hold a force (a lagged actuator) or a damping coefficient
+        // (a semi-active damper with a response time): lanes agree on which, or on neither.
+        let kind = |a: Actuator| (a.has_lag(), a.semi_active.map(|s| s.has_lag()));
+        let first = kind(act(0));
+        if (1..T::LANES).any(|l| kind(act(l)) != first) {
             return false;
         }
-        self.has_lag = lag;
+        self.has_lag = first.0;
         self.act_omega = T::from_fn(|l| act(l).omega());
         self.act_rate = T::from_fn(|l| act(l).rate_limit);
         self.act_sat = T::from_fn(|l| act(l).saturation);
         self.has_saturation = (0..T::LANES).any(|l| act(l).saturation.is_finite());
+        self.semi = first.1.map(|lag| {
+            let get = |f: &dyn Fn(&crate::actuator::SemiActive) -> f64| {
+                T::from_fn(|l| act(l).semi_active.as_ref().map_or(0.0, f))
+            };
+            SemiLanes {
+                c_min: get(&|s| s.c_min),
+                c_max: get(&|s| s.c_max),
+                inv_tau: get(&|s| {
+                    if s.has_lag() {
+                        1.0 / s.response_time
+                    } else {
+                        0.0
+                    }
+                }),
+                lag,
+            }
+        });
         true
+    }
+
+    /// Whether the corners carry semi-active dampers (their clip statistics are then kept).
+    pub fn has_semi_active(&self) -> bool {
+        self.semi.is_some()
+    }
+
+    /// The semi-active damper's `(c_min, c_max)`, N s/m, if the corners carry one.
+    pub fn semi_active_range(&self) -> Option<(T, T)> {
+        self.semi.as_ref().map(|s| (s.c_min, s.c_max))
+    }
+
+    /// Whether some lane has a passive damper (a curve or a rate).
+    pub fn has_dampers(&self) -> bool {
+        self.has_dampers
+    }
+
+    /// Whether the lagged-force slots hold semi-active damping coefficients, N s/m, which then
+    /// start at `c_min` ([`crate::actuator`]).
+    pub fn semi_active_lag(&self) -> Option<T> {
+        self.semi.as_ref().filter(|s| s.lag).map(|s| s.c_min)
+    }
+
+    /// The force of each corner's passive damper curve at extension rate `v`, N (the rate
+    /// times `v` for a linear damper).
+    #[inline(always)]
+    pub fn damper_force(&self, v: &[T; 4]) -> [T; 4] {
+        let mut f = [T::splat(0.0); 4];
+        for i in 0..4 {
+            f[i] = match &self.curves {
+                Some(cv) => cv.force(i, v[i]),
+                None => self.c[i] * v[i],
+            };
+        }
+        f
+    }
+
+    /// Whether the integrator advances the lagged-force slots (a lagged actuator, or a
+    /// semi-active damper with a response time).
+    fn integrates_lag(&self) -> bool {
+        self.has_lag || self.semi.as_ref().is_some_and(|s| s.lag)
     }
 
     /// Whether some lane's actuators saturate (saturation statistics are then kept).
@@ -482,7 +659,7 @@ impl<T: Real> Coeffs<T> {
 
     /// Whether the lagged-force states are integrated.
     pub fn has_lag(&self) -> bool {
-        self.has_lag
+        self.integrates_lag()
     }
 
     /// Saturation limit of each lane's actuators, N.
@@ -556,21 +733,23 @@ impl<T: Real> Coeffs<T> {
     #[inline(always)]
     pub fn eval(&self, x: &[T; N_STATE], w: &Inputs<T>) -> ([T; N_STATE], [T; 4]) {
         let zero = T::splat(0.0);
-        let (mut dx, mut f) = ([zero; N_STATE], [zero; 4]);
+        let (mut dx, mut f) = ([zero; N_STATE], CornerForces::zero());
         self.eval_into(x, w, &mut dx, &mut f);
-        (dx, f)
+        (dx, f.realised)
     }
 
     /// Whether the group runs the plain loop: no sensor noise, demand, user's linear law, state
     /// feedback, actuator lag or saturation, travel limit or unilateral tyre in any lane (a
     /// linear car under passive, PD, skyhook or LMFC control, the common case). The march is
-    /// then compiled with those terms absent ([`Coeffs::eval_into_as`] with `PLAIN`).
+    /// then compiled with those terms absent ([`Coeffs::eval_into_as`] with `PLAIN`). Damper
+    /// curves, anti-roll bars and a lag-free semi-active damper stay in the plain loop behind
+    /// their own flags.
     pub fn is_plain(&self) -> bool {
         !(self.has_noise
             || self.has_reference
             || self.lti.is_some()
             || self.has_state_gain
-            || self.has_lag
+            || self.integrates_lag()
             || self.has_saturation
             || self.has_travel_limit
             || self.has_unilateral)
@@ -583,7 +762,7 @@ impl<T: Real> Coeffs<T> {
         x: &[T; N_STATE],
         w: &Inputs<T>,
         dx: &mut [T; N_STATE],
-        f: &mut [T; 4],
+        f: &mut CornerForces<T>,
     ) {
         self.eval_into_as::<false>(x, w, dx, f)
     }
@@ -598,7 +777,7 @@ impl<T: Real> Coeffs<T> {
         x: &[T; N_STATE],
         w: &Inputs<T>,
         dx: &mut [T; N_STATE],
-        f: &mut [T; 4],
+        f: &mut CornerForces<T>,
     ) {
         debug_assert!(!PLAIN || self.is_plain());
         let lti = if PLAIN { None } else { self.lti.as_deref() };
@@ -677,26 +856,48 @@ impl<T: Real> Coeffs<T> {
             if lti.is_some_and(|l| l.has_force) {
                 cmd = cmd + lti_force[i];
             }
-            let out = if !PLAIN && self.has_lag {
-                let fa = x[ACT + i];
-                dx[ACT + i] = (self.act_omega * (cmd - fa)).clamp_sym(self.act_rate);
-                fa
-            } else {
-                dx[ACT + i] = zero;
-                cmd
-            };
-            f[i] = if !PLAIN && self.has_saturation {
-                out.clamp_sym(self.act_sat)
-            } else {
-                out
-            };
             let zb = x[0] + self.lever[i] * x[2] + self.side[i] * x[4];
             let (zu, dzu) = (x[6 + 2 * i], x[7 + 2 * i]);
+            let dzb = x[1] + self.lever[i] * x[3] + self.side[i] * x[5];
+            let rate = dzb - dzu;
+            f.realised[i] = if let Some(sa) = &self.semi {
+                f.demand[i] = cmd;
+                if !PLAIN && sa.lag {
+                    // The coefficient state follows the one nearest the demand; at v = 0 it
+                    // holds (the unselected quotient may be inf or NaN there, harmlessly).
+                    let c = x[ACT + i];
+                    let nearest = (zero - cmd / rate).max(sa.c_min).min(sa.c_max);
+                    let target = rate.abs().gt_select(zero, nearest, c);
+                    dx[ACT + i] = (target - c) * sa.inv_tau;
+                    zero - c * rate
+                } else {
+                    dx[ACT + i] = zero;
+                    let (soft, hard) = (zero - sa.c_min * rate, zero - sa.c_max * rate);
+                    cmd.max(soft.min(hard)).min(soft.max(hard))
+                }
+            } else {
+                let out = if !PLAIN && self.has_lag {
+                    let fa = x[ACT + i];
+                    dx[ACT + i] = (self.act_omega * (cmd - fa)).clamp_sym(self.act_rate);
+                    fa
+                } else {
+                    dx[ACT + i] = zero;
+                    cmd
+                };
+                if !PLAIN && self.has_saturation {
+                    out.clamp_sym(self.act_sat)
+                } else {
+                    out
+                }
+            };
             let travel = zb - zu;
-            let mut force = f[i] - self.k[i] * travel;
+            let mut force = f.realised[i] - self.k[i] * travel;
             if self.has_dampers {
-                let dzb = x[1] + self.lever[i] * x[3] + self.side[i] * x[5];
-                force = force - self.c[i] * (dzb - dzu);
+                force = force
+                    - match &self.curves {
+                        Some(cv) => cv.force(i, rate),
+                        None => self.c[i] * rate,
+                    };
             }
             if self.has_roll_bars {
                 force = force + bar[i];

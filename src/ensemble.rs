@@ -630,13 +630,14 @@ impl Batch {
         for pair in self.pairs() {
             let reason = if self.start_of(pair.0, pair.1) == Start::Rest {
                 "it starts at rest"
-            } else if act.saturation.is_finite()
-                || act.rate_limit.is_finite()
+            } else if act.is_limited()
                 || pair.0.tyre == crate::vehicle::TyreModel::Unilateral
                 || pair.0.travel_limit.is_some()
+                || pair.0.has_damper_curves()
             {
-                "the loop is not linear (actuator saturation or rate limit, tyre lift-off or \
-                 bump stops): it starts from the stationary state of its linear part"
+                "the loop is not linear (actuator saturation or rate limit, a semi-active \
+                 damper, damper curves, tyre lift-off or bump stops): it starts from the \
+                 stationary state of its linear part"
             } else if self.hardware.noise.is_active() {
                 "its sensor-noise response starts at rest"
             } else {

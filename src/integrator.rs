@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::actuator::NoiseProcess;
 use crate::controller::Reference;
-use crate::dynamics::{Coeffs, Inputs, ACT, CTRL, N_BOUNDED, N_CTRL, N_STATE};
+use crate::dynamics::{Coeffs, CornerForces, Inputs, ACT, CTRL, N_BOUNDED, N_CTRL, N_STATE};
 use crate::lanes::Real;
 use crate::road::{corner_input, LaneGrid, Road};
 use crate::vehicle::N_PLANT;
@@ -172,7 +172,11 @@ pub struct Sample<'a, T> {
     pub t: f64,
     pub x: &'a [T; N_STATE],
     pub dx: &'a [T; N_STATE],
+    /// The forces delivered at the corners, N.
     pub forces: &'a [T; 4],
+    /// The controller's force demand, N; written only with semi-active dampers
+    /// ([`Coeffs::has_semi_active`]).
+    pub demand: &'a [T; 4],
     pub w: &'a Inputs<T>,
     pub p: &'a Coeffs<T>,
 }
@@ -223,7 +227,7 @@ struct Stages<'a, T, const PLAIN: bool> {
     coeffs: &'a Coeffs<T>,
     mid: &'a Inputs<T>,
     end: &'a Inputs<T>,
-    forces: [T; 4],
+    forces: CornerForces<T>,
 }
 
 impl<T: Real, const PLAIN: bool> Derivative<T, N_STATE> for Stages<'_, T, PLAIN> {
@@ -328,6 +332,10 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         assert!(T::LANES <= 8 && self.roads.len() == T::LANES);
         let dt = self.dt;
         let mut x = self.x0;
+        // A semi-active damper's coefficient states start at c_min (crate::actuator).
+        if let Some(c0) = self.coeffs.semi_active_lag() {
+            x[ACT..ACT + 4].fill(c0);
+        }
         // Each lane's active noise channels are unit Butterworth processes (u, du/dtheta),
         // started from their stationary law and advanced exactly by one step per step, one
         // normal pair per sample from the channel's own generator; the channel's value is
@@ -368,7 +376,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
         w.noise = noise;
         let (mut w_mid, mut w_end) = (Inputs::zero(), Inputs::zero());
         let zero = T::splat(0.0);
-        let (mut dx, mut f) = ([zero; N_STATE], [zero; 4]);
+        let (mut dx, mut f) = ([zero; N_STATE], CornerForces::zero());
         self.coeffs.eval_into_as::<PLAIN>(&x, &w, &mut dx, &mut f);
         let n_ctrl = self.coeffs.padded_order();
         let reference = !PLAIN && self.coeffs.has_reference();
@@ -382,7 +390,8 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
             t: 0.0,
             x: &x,
             dx: &dx,
-            forces: &f,
+            forces: &f.realised,
+            demand: &f.demand,
             w: &w,
             p: &self.coeffs,
         });
@@ -408,7 +417,7 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 coeffs: &self.coeffs,
                 mid: &w_mid,
                 end: &w_end,
-                forces: [zero; 4],
+                forces: CornerForces::zero(),
             };
             // The controller's padded order is one of a few constants the loops unroll on.
             {
@@ -455,7 +464,8 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 t,
                 x: &x,
                 dx: &dx,
-                forces: &f,
+                forces: &f.realised,
+                demand: &f.demand,
                 w: w_now,
                 p: &self.coeffs,
             });

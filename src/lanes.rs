@@ -7,7 +7,7 @@
 //! operation per lane (no fused multiply-add, no cross-lane reduction), so a road's result
 //! never depends on which lane or chunk it ran in.
 
-use std::ops::{Add, Mul, Neg, Sub};
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 pub use wide::{f64x2, f64x4, f64x8};
 
@@ -18,6 +18,7 @@ pub trait Real:
     + Add<Output = Self>
     + Sub<Output = Self>
     + Mul<Output = Self>
+    + Div<Output = Self>
     + Neg<Output = Self>
     + 'static
 {

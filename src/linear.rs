@@ -88,12 +88,9 @@ pub fn state_space_with(
     // Unit states are metres of travel: they would lift wheels and hit stops.
     let vehicle = &vehicle.linearised();
     let mut p: Coeffs<f64> = Coeffs::from_lanes(|_| (vehicle, controller));
-    // Linearise about rest: saturation and rate limits are inactive there.
-    let linear_act = Actuator {
-        saturation: f64::INFINITY,
-        rate_limit: f64::INFINITY,
-        ..*actuator
-    };
+    // Linearise about rest: saturation and rate limits are inactive there, and a semi-active
+    // damper's linear part is the loop whose demand it meets.
+    let linear_act = actuator.unlimited();
     p.set_actuators(|_| linear_act);
     let idx = active_states(controller, actuator);
     let n = idx.len();
@@ -488,6 +485,40 @@ pub(crate) fn eigenvector(a: &DMatrix<f64>, lambda: (f64, f64)) -> Option<Vec<Co
 /// Refuses an unstable closed loop ([`check_stable`]) and then a step outside RK4's stability
 /// region for some closed-loop mode, naming the mode. Every run and batch passes it first.
 pub fn check_step(
+    vehicle: &Vehicle,
+    controller: &Controller,
+    actuator: &Actuator,
+    dt: f64,
+) -> Result<()> {
+    check_step_of_loop(vehicle, controller, actuator, dt)?;
+    let Some(sa) = actuator.semi_active else {
+        return Ok(());
+    };
+    // A semi-active damper at its hardest is a passive damper of c_max beside the car's own:
+    // the wheel mode it damps is the fastest such a run can reach.
+    let lin = vehicle.linearised();
+    let hardest = Vehicle {
+        csf: lin.csf + sa.c_max,
+        csr: lin.csr + sa.c_max,
+        ..lin
+    };
+    match check_step_of_loop(&hardest, &Controller::Passive, &Actuator::IDEAL, dt) {
+        Err(Error::StepTooLarge {
+            max_dt, mode, rate, ..
+        }) => Err(Error::invalid(
+            "c_max",
+            sa.c_max,
+            format!(
+                "a damper RK4 can integrate at dt = {dt} s: at c_max the {mode} mode \
+                 ({rate:.1} rad/s) needs dt <= {max_dt:.3e} s; lower c_max or dt"
+            ),
+        )),
+        other => other,
+    }
+}
+
+/// [`check_step`] of the loop as [`state_space_with`] linearises it.
+fn check_step_of_loop(
     vehicle: &Vehicle,
     controller: &Controller,
     actuator: &Actuator,

@@ -12,6 +12,13 @@
 //! transitions between consecutive samples whose airborne sample is measured (a flight begun
 //! in the warm-up is not counted); `bump_stop_fraction_*` is the share of measured samples
 //! with `|d_i|` past the travel limit (0 for a car without one).
+//!
+//! Damper columns (after those): `damper_power_*` is the mean power the corner's dampers
+//! dissipate, W, `F(v_i) v_i` of its passive curve plus, with a semi-active damper, its
+//! `-f_i v_i` (both >= 0 at every sample); `clip_fraction_*` is the share of measured samples
+//! whose force demand lay outside what the semi-active damper could produce at that instant,
+//! the band between `-c_min v_i` and `-c_max v_i` (0 without one; a force actuator's limit is
+//! `saturation_fraction_*`).
 
 use crate::comfort::{
     ComfortMetrics, LaneFilter, LaneVibrationStats, Weighting, WeightingFilter, COMFORT_BAND_EDGES,
@@ -103,7 +110,7 @@ pub fn metric_names() -> Vec<String> {
             v.push(format!("{q}_{c}"));
         }
     }
-    for q in LIMIT_COLUMNS {
+    for q in LIMIT_COLUMNS.iter().chain(DAMPER_COLUMNS.iter()) {
         for c in CORNERS {
             v.push(format!("{q}_{c}"));
         }
@@ -114,6 +121,9 @@ pub fn metric_names() -> Vec<String> {
 
 /// Per-corner physical-limit columns, in row order (see the module docs).
 pub const LIMIT_COLUMNS: [&str; 3] = ["liftoff_fraction", "liftoff_events", "bump_stop_fraction"];
+
+/// Per-corner damper columns, in row order (see the module docs).
+pub const DAMPER_COLUMNS: [&str; 2] = ["damper_power", "clip_fraction"];
 
 /// Unit of each metric column stem (a per-corner column is its stem plus `_fl` .. `_rr`), SI,
 /// `"1"` for dimensionless quantities (ratios, fractions, counts, the comfort band index).
@@ -157,6 +167,8 @@ const METRIC_UNITS: &[(&str, &str)] = &[
     ("liftoff_fraction", "1"),
     ("liftoff_events", "1"),
     ("bump_stop_fraction", "1"),
+    ("damper_power", "W"),
+    ("clip_fraction", "1"),
 ];
 
 /// Unit of the metric column `name` (exactly a name of [`metric_names`]), or None for a name
@@ -180,7 +192,7 @@ pub fn metric_unit(name: &str) -> Option<&'static str> {
 }
 
 /// Number of metric columns.
-pub const N_METRICS: usize = 12 + 24 + 4 + 8 + 13 + 12 + 12;
+pub const N_METRICS: usize = 12 + 24 + 4 + 8 + 13 + 12 + 12 + 8;
 
 /// Comfort reaction labels of ISO 2631-1 Annex C, indexed by the `comfort_level` column.
 pub use crate::comfort::COMFORT_LABELS;
@@ -232,6 +244,10 @@ pub struct LaneMetrics<T: Real> {
     air_prev: [T; 4],
     /// Measured samples past the travel limit, per corner.
     stop_count: [T; 4],
+    /// Sum of the dampers' dissipated power per corner, W, and the measured samples whose
+    /// demand a semi-active damper could not meet.
+    damper_power_sum: [T; 4],
+    clip_count: [T; 4],
 }
 
 impl<T: Real> LaneMetrics<T> {
@@ -282,6 +298,8 @@ impl<T: Real> LaneMetrics<T> {
             air_events: [z; 4],
             air_prev: [z; 4],
             stop_count: [z; 4],
+            damper_power_sum: [z; 4],
+            clip_count: [z; 4],
         })
     }
 
@@ -378,6 +396,12 @@ impl<T: Real> LaneMetrics<T> {
                 for c in 0..4 {
                     put(self.stop_count[c].lane(l) / n);
                 }
+                for c in 0..4 {
+                    put(self.damper_power_sum[c].lane(l) / n);
+                }
+                for c in 0..4 {
+                    put(self.clip_count[c].lane(l) / n);
+                }
                 row
             })
             .collect()
@@ -437,6 +461,22 @@ impl<T: Real> Observer<T> for LaneMetrics<T> {
         }
         self.total_power_sum = self.total_power_sum + total;
         self.total_power_peak = self.total_power_peak.max(total.abs());
+        if p.has_dampers() {
+            let passive = p.damper_force(&vel);
+            for c in 0..4 {
+                self.damper_power_sum[c] = self.damper_power_sum[c] + passive[c] * vel[c];
+            }
+        }
+        if let Some((c_min, c_max)) = p.semi_active_range() {
+            for c in 0..4 {
+                let (soft, hard) = (zero - c_min * vel[c], zero - c_max * vel[c]);
+                let u = s.demand[c];
+                let nearest = u.max(soft.min(hard)).min(soft.max(hard));
+                let off = (u - nearest).abs().gt_select(zero, one, zero);
+                self.clip_count[c] = self.clip_count[c] + off;
+                self.damper_power_sum[c] = self.damper_power_sum[c] - forces[c] * vel[c];
+            }
+        }
         if !s.plain && p.has_travel_limit() {
             let limit = p.travel_limit();
             for c in 0..4 {

@@ -296,7 +296,7 @@ fn state_space_carries_the_controller_states() {
 #[test]
 #[ignore = "timing; run with --ignored --nocapture in release"]
 fn time_kernel() {
-    use damperx::dynamics::{Coeffs, Inputs, N_STATE};
+    use damperx::dynamics::{Coeffs, CornerForces, Inputs, N_STATE};
     use damperx::lanes::{f64x8, Real};
     let car = Vehicle::default();
     let lmfc = Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap());
@@ -328,7 +328,7 @@ fn time_kernel() {
         let p: Coeffs<f64x8> = Coeffs::from_lanes(|_| (&car, c));
         let mut x = [f64x8::splat(0.001); N_STATE];
         let w = Inputs::zero();
-        let (mut dx, mut f) = ([f64x8::splat(0.0); N_STATE], [f64x8::splat(0.0); 4]);
+        let (mut dx, mut f) = ([f64x8::splat(0.0); N_STATE], CornerForces::zero());
         let t = std::time::Instant::now();
         let reps = 2_000_000;
         for k in 0..reps {

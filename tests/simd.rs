@@ -70,6 +70,7 @@ fn everything() -> Batch {
                 saturation: 2500.0,
                 bandwidth: Some(20.0),
                 rate_limit: 2.0e5,
+                semi_active: None,
             },
             noise: SensorNoise {
                 std: [1e-4, 1e-3, 1e-4, 1e-3, 1e-4, 1e-3],

@@ -41,6 +41,20 @@ struct SkyhookSpec {
 
 #[derive(FromPyObject)]
 #[pyo3(from_item_all)]
+struct GroundhookSpec {
+    c_ground: f64,
+}
+
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+struct HybridSpec {
+    c_sky: f64,
+    c_ground: f64,
+    alpha: f64,
+}
+
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
 struct StateFeedbackSpec<'py> {
     /// Gains, shape (4, 14), N per state unit.
     k: PyReadonlyArray2<'py, f64>,
@@ -83,6 +97,24 @@ fn controller_from(spec: &Bound<'_, PyAny>) -> PyResult<Controller> {
             let c = Controller::Skyhook { c_sky };
             c.validate().py_err().map(|_| c)
         }
+        "groundhook" => {
+            let GroundhookSpec { c_ground } = spec.extract()?;
+            let c = Controller::Groundhook { c_ground };
+            c.validate().py_err().map(|_| c)
+        }
+        "hybrid" => {
+            let HybridSpec {
+                c_sky,
+                c_ground,
+                alpha,
+            } = spec.extract()?;
+            let c = Controller::Hybrid {
+                c_sky,
+                c_ground,
+                alpha,
+            };
+            c.validate().py_err().map(|_| c)
+        }
         "state_feedback" => {
             let s: StateFeedbackSpec = spec.extract()?;
             let k = s.k.as_array();
@@ -107,7 +139,7 @@ fn controller_from(spec: &Bound<'_, PyAny>) -> PyResult<Controller> {
         other => Err(Error::invalid(
             "controller",
             other,
-            "passive, pd, lmfc, skyhook, state_feedback or lti",
+            "passive, pd, lmfc, skyhook, groundhook, hybrid, state_feedback or lti",
         ))
         .py_err(),
     }

@@ -3,22 +3,38 @@
 //! None, "sensor_noise": {std: [6 RMS], bandwidth Hz, seed} or None}` (a None limit is
 //! absent; the whole spec None is the paper's ideal actuator with exact sensors).
 
-use damperx::actuator::{Actuator, Hardware, SensorNoise};
+use damperx::actuator::{Actuator, Hardware, SemiActive, SensorNoise};
 use pyo3::prelude::*;
 
 use crate::errors::RaiseEngineError;
 
-/// `damperx.Actuator`: each limit None when absent.
+/// `damperx.SemiActiveDamper`: N s/m, N s/m, s.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+pub struct SemiActiveSpec {
+    c_min: f64,
+    c_max: f64,
+    response_time: f64,
+}
+
+/// `damperx.Actuator`: each limit None when absent; or `damperx.SemiActiveDamper`, whose spec
+/// has only `semi_active`.
 #[derive(FromPyObject)]
 #[pyo3(from_item_all)]
 pub struct ActuatorSpec {
     saturation: Option<f64>,
     bandwidth: Option<f64>,
     rate_limit: Option<f64>,
+    #[pyo3(default)]
+    semi_active: Option<SemiActiveSpec>,
 }
 
 impl ActuatorSpec {
     fn build(&self) -> PyResult<Actuator> {
+        if let Some(s) = &self.semi_active {
+            let device = SemiActive::new(s.c_min, s.c_max, s.response_time).py_err()?;
+            return Ok(Actuator::semi_active(device));
+        }
         Actuator::new(self.saturation, self.bandwidth, self.rate_limit).py_err()
     }
 }
