@@ -15,8 +15,8 @@
 //!
 //! With a `response_time` tau > 0 the coefficient is a state that follows its command through
 //! a first-order lag, `dc_i/dt = (c*_i - c_i) / tau`, the command `c*_i = clamp(-u_i / v_i,
-//! c_min, c_max)` the coefficient whose force is nearest the demand (held, `dc/dt = 0`, at
-//! `v_i = 0`, where every coefficient gives the same zero force), and `f_i = -c_i v_i`.
+//! c_min, c_max)` the coefficient whose force is nearest the demand (`c_min` at `v_i = 0`,
+//! where every coefficient gives the same zero force: MODEL.md), and `f_i = -c_i v_i`.
 //! A run starts with every coefficient at `c_min` (the valve's rest setting), which the lag
 //! forgets within a few `tau` (10-20 ms for real valves).
 

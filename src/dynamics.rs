@@ -863,11 +863,11 @@ impl<T: Real> Coeffs<T> {
             f.realised[i] = if let Some(sa) = &self.semi {
                 f.demand[i] = cmd;
                 if !PLAIN && sa.lag {
-                    // The coefficient state follows the one nearest the demand; at v = 0 it
-                    // holds (the unselected quotient may be inf or NaN there, harmlessly).
+                    // The coefficient state follows the one nearest the demand, c_min at v = 0
+                    // (MODEL.md; the unselected quotient may be inf or NaN there, harmlessly).
                     let c = x[ACT + i];
                     let nearest = (zero - cmd / rate).max(sa.c_min).min(sa.c_max);
-                    let target = rate.abs().gt_select(zero, nearest, c);
+                    let target = rate.abs().gt_select(zero, nearest, sa.c_min);
                     dx[ACT + i] = (target - c) * sa.inv_tau;
                     zero - c * rate
                 } else {

@@ -25,9 +25,9 @@ from .batch import Batch, Traces, batch
 from .facts import DEFAULT_SEAT, RECORDABLE
 from .units import METRIC_UNITS, RENAMED, metric_unit
 from ._native import DEFAULT_NOISE_BANDWIDTH, MIN_STEPS_PER_PERIOD, STABILITY_TOLERANCE, __version__
-from .controllers import LMFC, PD, Passive, Reference, Skyhook, StateFeedback, lqr
+from .controllers import LMFC, PD, Groundhook, Hybrid, Passive, Reference, Skyhook, StateFeedback, lqr
 from .controllers import LTI_MAX_ORDER, LTI_MEASUREMENTS, LTIController
-from .actuator import Actuator, SensorNoise
+from .actuator import Actuator, SemiActiveDamper, SensorNoise
 from .errors import (
     DamperxError,
     DivergenceError,
@@ -54,12 +54,15 @@ __all__ = [
     "LMFC",
     "Reference",
     "Skyhook",
+    "Groundhook",
+    "Hybrid",
     "StateFeedback",
     "lqr",
     "LTIController",
     "LTI_MEASUREMENTS",
     "LTI_MAX_ORDER",
     "Actuator",
+    "SemiActiveDamper",
     "SensorNoise",
     "FlatRoad",
     "SineRoad",

@@ -11,7 +11,7 @@ import numpy as np
 from . import _native
 from .errors import check_real
 
-__all__ = ["Actuator", "SensorNoise"]
+__all__ = ["Actuator", "SemiActiveDamper", "SensorNoise", "ACTUATORS"]
 
 
 @dataclass(frozen=True)
@@ -50,6 +50,61 @@ class Actuator:
             "bandwidth": self.bandwidth,
             "rate_limit": self.rate_limit,
         }
+
+
+@dataclass(frozen=True)
+class SemiActiveDamper:
+    """A semi-active (continuously variable: CDC valve, MR fluid) damper at each corner, passed
+    as ``actuator=`` in place of :class:`Actuator`.
+
+    It can only resist the motion: its force is ``f_i = -c v_i`` with ``c_min <= c <= c_max``
+    and ``v_i`` the extension rate of the travel ``d_i = zb_i - zu_i``, so it lies in the band
+    between ``-c_min v_i`` and ``-c_max v_i``. Every controller's force demand (PD, LMFC,
+    skyhook, groundhook, hybrid, LQR, ``LTIController``) becomes the achievable force nearest
+    to it: the "clipped" law. With a ``response_time`` tau, the damping coefficient follows its
+    command (the coefficient whose force is nearest the demand) through a first-order lag,
+    ``dc/dt = (c* - c) / tau``, starting at ``c_min``. The car's passive dampers (``csf``,
+    ``damper_front``, ...) act in parallel with it.
+
+    Batches report the force actually realised (``force_*``, ``power_*``), the power the
+    corner's dampers dissipate (``damper_power_*``, W) and the share of samples whose demand
+    lay outside the achievable band (``clip_fraction_*``). The loop is not linear:
+    ``damperx.linear`` describes the car without it, and a stationary start begins from the
+    loop whose demand is met (the warning on stationarity says so).
+
+    Parameters
+    ----------
+    c_min, c_max : float
+        Softest and hardest damping coefficient, N s/m (0 <= c_min <= c_max, c_max > 0).
+    response_time : float
+        Time constant of the coefficient's first-order lag, s (>= 0; 0: instant). Real valves
+        answer in 10-20 ms.
+    """
+
+    c_min: float = 300.0
+    c_max: float = 4000.0
+    response_time: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("c_min", "c_max", "response_time"):
+            object.__setattr__(self, name, check_real(name, getattr(self, name)))
+        _native.check_actuator(self._spec())
+
+    def _spec(self) -> dict[str, Any]:
+        return {
+            "saturation": None,
+            "bandwidth": None,
+            "rate_limit": None,
+            "semi_active": {
+                "c_min": self.c_min,
+                "c_max": self.c_max,
+                "response_time": self.response_time,
+            },
+        }
+
+
+#: What ``actuator=`` takes.
+ACTUATORS = (Actuator, SemiActiveDamper)
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from .actuator import Actuator, SensorNoise
+from .actuator import Actuator, SemiActiveDamper, SensorNoise
 from .errors import param_error
 from .labelled import Traces, batch_dataset
 from .run import CORNERS, Run, _warn_liftoff
@@ -209,7 +209,7 @@ def batch(
     seat: tuple[float, float] = DEFAULT_SEAT,
     lanes: int = 8,
     first_road: int = 0,
-    actuator: Actuator | None = None,
+    actuator: Actuator | SemiActiveDamper | None = None,
     sensor_noise: SensorNoise | None = None,
     start: str | None = None,
 ) -> Batch:
@@ -257,8 +257,10 @@ def batch(
         not depend on it.
     first_road : int
         Number of the first road in the seeded sequence.
-    actuator : Actuator, optional
-        Force saturation, lag, rate limit (saturation statistics become metrics columns).
+    actuator : Actuator or SemiActiveDamper, optional
+        Force saturation, lag, rate limit (saturation statistics become metrics columns), or
+        semi-active dampers that meet each demand as nearly as dissipation allows
+        (``clip_fraction_*`` and ``damper_power_*`` then describe them).
     sensor_noise : SensorNoise, optional
         Measurement noise; road i draws it from stream ``first_road + i`` of ``seed``.
     start : {None, "stationary", "rest"}

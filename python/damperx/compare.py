@@ -203,10 +203,13 @@ def compare(
 
     Parameters
     ----------
-    controllers : mapping of str to controller
-        Names and controllers (any :func:`damperx.batch` accepts), e.g.
-        ``{"PD": pd, "LMFC": lmfc}``; the first is the base of
-        the comparisons.
+    controllers : mapping of str to controller or (controller, actuator)
+        Names and set-ups: a controller (any :func:`damperx.batch` accepts), or a pair of a
+        controller and the actuator it drives (an :class:`~damperx.Actuator`, a
+        :class:`~damperx.SemiActiveDamper` or None), e.g. ``{"passive": Passive(),
+        "LMFC semi-active": (lmfc, SemiActiveDamper(300, 4000)), "LMFC": lmfc}``; the first
+        is the base of the comparisons. An entry without an actuator takes ``actuator`` from
+        ``batch_kwargs`` (the ideal actuator if none).
     car : Vehicle or sequence of Vehicle
     road : ISO8608Road, SineRoad, BumpRoad, ProfileRoad or FlatRoad
     n_roads : int
@@ -224,8 +227,9 @@ def compare(
     Raises
     ------
     ParameterError
-        ``controllers`` not a non-empty mapping with string keys; anything
-        :func:`damperx.batch` refuses.
+        ``controllers`` not a non-empty mapping with string keys, an entry's pair not
+        ``(controller, actuator)``, ``actuator`` given both in an entry and in
+        ``batch_kwargs``; anything :func:`damperx.batch` refuses.
     """
     if not isinstance(controllers, Mapping) or len(controllers) == 0:
         raise param_error(
@@ -241,8 +245,21 @@ def compare(
     # one master seed for every controller: a Generator is drawn from once, not once each,
     # so all controllers drive the same roads
     seed = master_seed(seed)
-    batches = {
-        name: batch(car, ctrl, road, n_roads=n_roads, seed=seed, **batch_kwargs)
-        for name, ctrl in controllers.items()
-    }
+    batches = {}
+    for name, entry in controllers.items():
+        kwargs = dict(batch_kwargs)
+        if isinstance(entry, tuple):
+            if len(entry) != 2:
+                raise param_error(
+                    "controllers",
+                    f"controllers[{name!r}]: expected a controller or a (controller, actuator) "
+                    f"pair, got a tuple of {len(entry)}",
+                )
+            if "actuator" in batch_kwargs:
+                raise param_error(
+                    "actuator",
+                    f"actuator: given both in controllers[{name!r}] and to compare",
+                )
+            entry, kwargs["actuator"] = entry
+        batches[name] = batch(car, entry, road, n_roads=n_roads, seed=seed, **kwargs)
     return Comparison(batches)

@@ -14,8 +14,8 @@ from .errors import check_real, param_error
 from .facts import STATE_NAMES
 
 __all__ = [
-    "Passive", "PD", "LMFC", "Skyhook", "StateFeedback", "lqr", "Reference", "Controller",
-    "LTIController", "LTI_MEASUREMENTS", "LTI_MAX_ORDER",
+    "Passive", "PD", "LMFC", "Skyhook", "Groundhook", "Hybrid", "StateFeedback", "lqr", "Reference", "Controller",
+    "LTIController", "LTI_MEASUREMENTS", "LTI_MAX_ORDER", "CONTROL_LAWS",
 ]  # fmt: skip
 
 
@@ -152,6 +152,62 @@ class Skyhook(_ControlLaw):
 
     def _spec(self) -> dict[str, Any]:
         return {"kind": "skyhook", "c_sky": self.c_sky}
+
+
+@dataclass(frozen=True)
+class Groundhook(_ControlLaw):
+    """Groundhook damping: each actuator pushes against the absolute vertical velocity of its
+    wheel, so the force on the wheel is ``-c_ground * dzu_i`` and on the body
+    ``f_i = c_ground * dzu_i``: it trades comfort for road holding. On a
+    :class:`~damperx.SemiActiveDamper` it is the semi-active groundhook law (the demand clipped
+    to what the damper can produce).
+
+    Parameters
+    ----------
+    c_ground : float
+        Groundhook damping rate per corner, N s/m (>= 0).
+    """
+
+    c_ground: float = 2000.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "c_ground", check_real("c_ground", self.c_ground))
+        self._to_native()
+
+    def _spec(self) -> dict[str, Any]:
+        return {"kind": "groundhook", "c_ground": self.c_ground}
+
+
+@dataclass(frozen=True)
+class Hybrid(_ControlLaw):
+    """The sky- and groundhook blend: ``f_i = -alpha c_sky dzb_i + (1 - alpha) c_ground dzu_i``
+    (``dzb_i`` the body point above corner i, ``dzu_i`` its wheel, both absolute velocities).
+    ``alpha = 1`` is :class:`Skyhook` (c_sky), ``alpha = 0`` :class:`Groundhook` (c_ground).
+
+    Parameters
+    ----------
+    c_sky, c_ground : float
+        Damping rates per corner, N s/m (>= 0).
+    alpha : float
+        Share of the skyhook term, 0 <= alpha <= 1.
+    """
+
+    c_sky: float = 2000.0
+    c_ground: float = 2000.0
+    alpha: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in ("c_sky", "c_ground", "alpha"):
+            object.__setattr__(self, name, check_real(name, getattr(self, name)))
+        self._to_native()
+
+    def _spec(self) -> dict[str, Any]:
+        return {
+            "kind": "hybrid",
+            "c_sky": self.c_sky,
+            "c_ground": self.c_ground,
+            "alpha": self.alpha,
+        }
 
 
 class StateFeedback(_ControlLaw):
@@ -441,7 +497,12 @@ def _require_control() -> None:
         ) from exc
 
 
-Controller = Passive | PD | LMFC | Skyhook | StateFeedback | LTIController
+Controller = (
+    Passive | PD | LMFC | Skyhook | Groundhook | Hybrid | StateFeedback | LTIController
+)
+
+#: Every controller class, for the checks that name the ``controller`` parameter.
+CONTROL_LAWS = (Passive, PD, LMFC, Skyhook, Groundhook, Hybrid, StateFeedback, LTIController)
 
 
 class Reference:

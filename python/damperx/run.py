@@ -9,17 +9,8 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from .controllers import (
-    LMFC,
-    PD,
-    Controller,
-    LTIController,
-    Passive,
-    Reference,
-    Skyhook,
-    StateFeedback,
-)
-from .actuator import Actuator, SensorNoise
+from .controllers import CONTROL_LAWS, Controller, Reference
+from .actuator import ACTUATORS, Actuator, SemiActiveDamper, SensorNoise
 from .errors import DivergenceError, ModelValidityWarning, check_real, param_error
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
 from .facts import CORNERS, DEFAULT_SEAT, STATE_NAMES
@@ -262,7 +253,7 @@ def simulate(
     dt: float = 1e-3,
     reference: Reference | None = None,
     initial_state: Any = None,
-    actuator: Actuator | None = None,
+    actuator: Actuator | SemiActiveDamper | None = None,
     sensor_noise: SensorNoise | None = None,
     noise_seed: SeedLike = 0,
     seed: SeedLike = 0,
@@ -294,7 +285,7 @@ def simulate(
         Heave/pitch/roll demand that LMFC follows (ignored by the PD and passive laws).
     initial_state : array_like, shape (14,), optional
         Initial deviation from static equilibrium; zeros by default.
-    actuator : Actuator, optional
+    actuator : Actuator or SemiActiveDamper, optional
         Force saturation, lag and rate limit; the paper's ideal actuator by default.
     sensor_noise : SensorNoise, optional
         Band-limited noise on the measured body states, seeded by ``noise_seed`` (on a random road:
@@ -332,9 +323,9 @@ def simulate(
         the model's validity. The message names the worst corner's share of the run.
     """
     _expect("vehicle", vehicle, (Vehicle,))
-    _expect("controller", controller, (Passive, PD, LMFC, Skyhook, StateFeedback, LTIController))
+    _expect("controller", controller, CONTROL_LAWS)
     if actuator is not None:
-        _expect("actuator", actuator, (Actuator,))
+        _expect("actuator", actuator, ACTUATORS)
     if sensor_noise is not None:
         _expect("sensor_noise", sensor_noise, (SensorNoise,))
     _expect("road", road, (FlatRoad, SineRoad, BumpRoad, ProfileRoad, ISO8608Road))

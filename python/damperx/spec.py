@@ -13,10 +13,10 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from .controllers import LMFC, PD, LTIController, Passive, Skyhook, StateFeedback
+from .controllers import CONTROL_LAWS
 from .errors import NonStationaryWarning, check_real, param_error
 from .facts import DEFAULT_SEAT, RECORDABLE
-from .actuator import Actuator, SensorNoise
+from .actuator import ACTUATORS, SensorNoise
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, RoadExtentWarning, SineRoad
 from .seeding import master_seed
 from .units import current_name
@@ -25,7 +25,7 @@ from .vehicle import Vehicle
 __all__ = ["DEFAULT_SEAT", "RECORDABLE", "hardware_spec", "batch_spec", "divergence_text"]
 
 
-_CONTROLLERS = (Passive, PD, LMFC, Skyhook, StateFeedback, LTIController)
+_CONTROLLERS = CONTROL_LAWS
 
 _ROADS = (ISO8608Road, FlatRoad, SineRoad, BumpRoad, ProfileRoad)
 
@@ -52,7 +52,7 @@ def _int(name: str, value: Any, lo: int) -> int:
 
 
 def hardware_spec(
-    actuator: Actuator | None, noise: SensorNoise | None, noise_seed: int = 0
+    actuator: Actuator | SemiActiveDamper | None, noise: SensorNoise | None, noise_seed: int = 0
 ) -> dict[str, Any] | None:
     """The binding's hardware spec, or None for the ideal case."""
     if actuator is None and noise is None:
@@ -133,7 +133,7 @@ def batch_spec(
     else:
         road_native = road._to_native()
     if actuator is not None:
-        _expect("actuator", actuator, (Actuator,))
+        _expect("actuator", actuator, ACTUATORS)
     if sensor_noise is not None:
         _expect("sensor_noise", sensor_noise, (SensorNoise,))
     if start is not None and start not in ("stationary", "rest"):
