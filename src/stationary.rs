@@ -20,8 +20,11 @@
 //! resolvent is applied through the eigen-decomposition `A = V diag(lambda) V^-1`:
 //! `(i w I - A)^-1 B = V diag(1 / (i w - lambda)) V^-1 B`, which costs a few operations per
 //! line and mode (a comb has ~2800 lines). The decomposition is checked against direct complex
-//! solves at every mode's frequency; where the eigenvectors are too ill-conditioned for that,
-//! every line is solved directly (slower, same result).
+//! solves at every mode's frequency; where the eigenvectors are too ill-conditioned for that
+//! (e.g. the clustered poles of a Pade delay), every line is solved directly, in the
+//! Hessenberg form `A = Q H Q^T` computed once: `(i w I - H) y = Q^T B u(w)` is one O(n^2)
+//! elimination per line instead of an O(n^3) LU, and the sum over lines is mapped back by `Q`
+//! once (slower than the modal sum, same result to rounding).
 //!
 //! The engine integrates the loop with RK4 and drives it with the interpolated road, whose
 //! discrete steady state differs from this one by RK4's phase error (~(w h)^4 / 120 relative)
@@ -100,6 +103,96 @@ pub struct StationaryResponse {
     /// `Some` when the modal form is accurate: eigenvalues, eigenvectors (columns) and, per
     /// mode, the height and rate coefficients of `V^-1 B`.
     modal: Option<Modal>,
+    /// The direct path's Hessenberg form, `Some` exactly when `modal` is `None`.
+    hess: Option<HessenbergForm>,
+}
+
+/// `A = Q H Q^T` with `H` upper Hessenberg and `Q` orthogonal, and `Q^T B`: the resolvent of
+/// every line is then `Q (i w I - H)^-1 Q^T B`.
+#[derive(Debug, Clone)]
+struct HessenbergForm {
+    q: DMatrix<f64>,
+    /// `H`, row-major n x n.
+    h: Vec<f64>,
+    /// `Q^T B`, row-major n x 8 (height columns, then rate columns).
+    qb: Vec<f64>,
+}
+
+impl HessenbergForm {
+    fn new(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Self {
+        let (q, h) = nalgebra::linalg::Hessenberg::new(a.clone()).unpack();
+        let n = a.nrows();
+        let qb = q.transpose() * b;
+        HessenbergForm {
+            h: (0..n * n).map(|k| h[(k / n, k % n)]).collect(),
+            qb: (0..n * N_ROAD)
+                .map(|k| qb[(k / N_ROAD, k % N_ROAD)])
+                .collect(),
+            q,
+        }
+    }
+
+    /// Adds `(i w I - H)^-1 Q^T B u` for the line of corner heights `h` (rates `i w h`) to
+    /// `acc`, by Gaussian elimination with partial pivoting, which on a Hessenberg matrix
+    /// only ever chooses between a row and the one below it. `m` and `y` are scratch.
+    /// Returns false if the matrix is singular (an eigenvalue at `i w`).
+    fn add_line(
+        &self,
+        omega: f64,
+        h: &[C; 4],
+        m: &mut Vec<C>,
+        y: &mut Vec<C>,
+        acc: &mut [C],
+    ) -> bool {
+        let n = self.q.nrows();
+        let jw = C::new(0.0, omega);
+        m.clear();
+        m.extend(self.h.iter().map(|&v| C::new(-v, 0.0)));
+        for i in 0..n {
+            m[i * n + i] += jw;
+        }
+        y.clear();
+        y.extend((0..n).map(|i| {
+            let row = &self.qb[i * N_ROAD..(i + 1) * N_ROAD];
+            (0..4).fold(C::new(0.0, 0.0), |s, c| {
+                s + (row[c] + jw * row[4 + c]) * h[c]
+            })
+        }));
+        for k in 0..n.saturating_sub(1) {
+            if m[(k + 1) * n + k].norm_sqr() > m[k * n + k].norm_sqr() {
+                for j in k..n {
+                    m.swap(k * n + j, (k + 1) * n + j);
+                }
+                y.swap(k, k + 1);
+            }
+            let piv = m[k * n + k];
+            if piv == C::new(0.0, 0.0) {
+                return false;
+            }
+            let f = m[(k + 1) * n + k] / piv;
+            for j in k + 1..n {
+                let u = m[k * n + j];
+                m[(k + 1) * n + j] -= f * u;
+            }
+            let yk = y[k];
+            y[k + 1] -= f * yk;
+        }
+        for i in (0..n).rev() {
+            let mut s = y[i];
+            for j in i + 1..n {
+                s -= m[i * n + j] * y[j];
+            }
+            let d = m[i * n + i];
+            if d == C::new(0.0, 0.0) {
+                return false;
+            }
+            y[i] = s / d;
+        }
+        for (a, &v) in acc.iter_mut().zip(y.iter()) {
+            *a += v;
+        }
+        true
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -240,14 +333,18 @@ impl StationaryResponse {
             ));
         }
         let a = a_re.map(|v| C::new(v, 0.0));
-        let b = DMatrix::from_fn(n, N_ROAD, |i, j| C::new(ss.b[keep[i] * N_INPUT + j], 0.0));
+        let b_re = DMatrix::from_fn(n, N_ROAD, |i, j| ss.b[keep[i] * N_INPUT + j]);
         let mut out = StationaryResponse {
             idx: keep.iter().map(|&k| all[k]).collect(),
             a,
-            b,
+            b: b_re.map(|v| C::new(v, 0.0)),
             modal: None,
+            hess: None,
         };
         out.modal = out.modal_form(&a_re, &ev);
+        if out.modal.is_none() {
+            out.hess = Some(HessenbergForm::new(&a_re, &b_re));
+        }
         Ok(out)
     }
 
@@ -304,6 +401,18 @@ impl StationaryResponse {
         lu_solve(m, &self.b)
     }
 
+    /// The same model with its modal form dropped: every line solved directly (the modal
+    /// path's reference in tests).
+    #[cfg(test)]
+    fn direct_only(&self) -> Self {
+        let re = |m: &DMatrix<C>| m.map(|z| z.re);
+        StationaryResponse {
+            modal: None,
+            hess: Some(HessenbergForm::new(&re(&self.a), &re(&self.b))),
+            ..self.clone()
+        }
+    }
+
     /// Whether the fast modal path is in use (false: every line is solved directly).
     pub fn is_modal(&self) -> bool {
         self.modal.is_some()
@@ -358,19 +467,21 @@ impl StationaryResponse {
                 }
             }
             None => {
+                // In Q's coordinates, summed over the lines, then mapped back once.
+                let hess = self
+                    .hess
+                    .as_ref()
+                    .expect("the direct path has its Hessenberg form");
+                let mut sum = vec![C::new(0.0, 0.0); n_states];
+                let (mut m, mut y) = (Vec::new(), Vec::new());
                 for (n, h) in lines {
-                    let omega = two_pi * n * speed;
-                    let jw = C::new(0.0, omega);
-                    let mut u = nalgebra::DVector::from_element(N_ROAD, C::new(0.0, 0.0));
-                    for c in 0..4 {
-                        u[c] = h[c];
-                        u[4 + c] = jw * h[c];
-                    }
-                    if let Some(r) = self.resolvent_direct(omega) {
-                        let y = r * u;
-                        for (xi, yi) in x.iter_mut().zip(y.iter()) {
-                            *xi += *yi;
-                        }
+                    // a line at an eigenvalue cannot occur in a loop checked asymptotically
+                    // stable; if rounding made it singular, the line is left out
+                    hess.add_line(two_pi * n * speed, &h, &mut m, &mut y, &mut sum);
+                }
+                for (i, xi) in x.iter_mut().enumerate() {
+                    for (k, sk) in sum.iter().enumerate() {
+                        *xi += hess.q[(i, k)] * sk;
                     }
                 }
             }
@@ -662,15 +773,44 @@ mod tests {
             let mut lines = RoadLines::default();
             gen.lines_into(4, 2, &mut lines);
             let got = resp.state_for_lines(&lines, Some(road.grid_dx()), 20.0, car.wheelbase());
-            let direct = StationaryResponse {
-                modal: None,
-                ..resp.clone()
-            };
+            let direct = resp.direct_only();
             let want = direct.state_for_lines(&lines, Some(road.grid_dx()), 20.0, car.wheelbase());
             let scale = want.iter().map(|v| v * v).sum::<f64>().sqrt();
             for i in 0..N_STATE {
                 assert!((got[i] - want[i]).abs() <= 1e-9 * scale, "state {i}");
             }
+        }
+    }
+
+    #[test]
+    fn hessenberg_solve_is_the_lu_solve() {
+        // compares with: one complex LU of (i w I - A) per frequency (nalgebra's, on the
+        // model's own A and B), at each mode's frequency and off them: 1e-11 relative.
+        let car = damped();
+        let ctrl = Controller::Pd(Pd::new(20.0, 5.0).unwrap());
+        let resp = StationaryResponse::new(&car, &ctrl, &Actuator::IDEAL)
+            .unwrap()
+            .direct_only();
+        let hess = resp.hess.as_ref().unwrap();
+        let n = resp.a.nrows();
+        let h = [
+            C::new(0.3, -0.1),
+            C::new(-0.2, 0.5),
+            C::new(0.1, 0.1),
+            C::new(0.7, 0.0),
+        ];
+        for omega in [0.0, 0.5, 6.3, 9.4 * 2.0 * std::f64::consts::PI, 60.0, 900.0] {
+            let mut sum = vec![C::new(0.0, 0.0); n];
+            assert!(hess.add_line(omega, &h, &mut Vec::new(), &mut Vec::new(), &mut sum));
+            let got = &hess.q.map(|v| C::new(v, 0.0)) * nalgebra::DVector::from_vec(sum);
+            let mut u = nalgebra::DVector::from_element(N_ROAD, C::new(0.0, 0.0));
+            for c in 0..4 {
+                u[c] = h[c];
+                u[4 + c] = C::new(0.0, omega) * h[c];
+            }
+            let want = resp.resolvent_direct(omega).unwrap() * u;
+            let scale = want.norm();
+            assert!((got - &want).norm() <= 1e-11 * scale, "omega {omega}");
         }
     }
 

@@ -1,6 +1,5 @@
-"""Docs that run (issue 13): every Python block of the README (and of docs/guide.md),
-executed in order in one
-namespace, from a scratch folder (with the README's `damperx sweep --example > study.toml`
+"""Docs that run (issue 13): every Python block of the README and of every page under docs/,
+executed in order, one namespace per document, from a scratch folder (with the README's `damperx sweep --example > study.toml`
 done first, as its console block says). Compared with: the README itself; a block that
 raises, or warns (warnings are errors here), fails this test.
 """
@@ -26,8 +25,12 @@ def _blocks(doc: str = "README.md") -> list[tuple[int, str]]:
     return out
 
 
+DOCS = ["README.md", *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md"))]
+
+
 def test_readme_has_python_blocks() -> None:
-    assert len(_blocks()) >= 6
+    assert len(_blocks()) >= 1
+    assert sum(len(_blocks(d)) for d in DOCS) >= 20
 
 
 # The README drives the paper's car, whose linear tyres pull on its sine and random roads and
@@ -49,7 +52,7 @@ def test_every_python_block_of_the_readme_runs(tmp_path, monkeypatch) -> None:
                              env=dict(os.environ))  # fmt: skip
     assert example.returncode == 0, example.stderr
     (tmp_path / "study.toml").write_text(example.stdout)
-    for doc in ("README.md", "docs/guide.md"):
+    for doc in DOCS:
         ns: dict = {"__name__": "readme"}
         for line, code in _blocks(doc):
             try:
