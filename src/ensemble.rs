@@ -748,6 +748,13 @@ impl Batch {
                     .map_err(|e| e.clone())?;
                 x0[l] = resp.state_for_sine(sine, speed, v.wheelbase());
             }
+        } else if let BatchRoad::Fixed(road @ AnyRoad::Profile(_)) = &self.road {
+            // From rest on a measured profile: on the heights under the wheels (see
+            // `run::rest_state`), all zero for a profile referenced to its start.
+            for (l, &i) in lanes.iter().enumerate() {
+                let rest = crate::run::rest_state(pick(&self.vehicles, i), road)?;
+                x0[l][..N_PLANT].copy_from_slice(&rest);
+            }
         }
         let lane_roads: Vec<LaneRoad> = lanes
             .iter()

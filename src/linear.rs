@@ -130,6 +130,47 @@ pub fn state_space_with(
     })
 }
 
+/// The plant's static equilibrium with no actuator force on four constant corner heights
+/// `zr` (fl fr rl rr, m): every velocity 0 and the seven positions (heave, pitch, roll, the
+/// wheels) that balance the springs, anti-roll bars and tyres of the linear model. Exactly
+/// zero when every height is 0. On heights that lie on a plane (each track's front and rear
+/// corner at the same height) it is the rigid placement of the whole car on that plane, with
+/// no spring, bar or tyre deflected, so it is the equilibrium of the non-linear car too
+/// (unilateral tyres, bump stops, damper curves). A controller's states are not part of it:
+/// a run started here starts them at rest.
+pub fn static_rest(vehicle: &Vehicle, zr: [f64; 4]) -> Result<[f64; N_PLANT]> {
+    let mut out = [0.0; N_PLANT];
+    if zr.iter().all(|&h| h == 0.0) {
+        return Ok(out);
+    }
+    if let Some(i) = zr.iter().position(|h| !h.is_finite()) {
+        return Err(Error::invalid(
+            "road",
+            zr[i],
+            "finite heights under the wheels at the start",
+        ));
+    }
+    let ss = state_space(vehicle, &Controller::Passive)?;
+    // Rows: the seven accelerations (odd plant states); columns: the positions (even ones).
+    let k = DMatrix::from_fn(7, 7, |i, j| ss.a[(2 * i + 1) * ss.n + 2 * j]);
+    let rhs = nalgebra::DVector::from_fn(7, |i, _| {
+        -(0..4)
+            .map(|c| ss.b[(2 * i + 1) * N_INPUT + c] * zr[c])
+            .sum::<f64>()
+    });
+    let q = k.lu().solve(&rhs).ok_or_else(|| {
+        Error::invalid(
+            "vehicle",
+            "a singular stiffness",
+            "springs and tyres that hold the car on the road",
+        )
+    })?;
+    for (j, qj) in q.iter().enumerate() {
+        out[2 * j] = *qj;
+    }
+    Ok(out)
+}
+
 /// Force-input matrix of the plant alone (14 x 4, row-major): `dx/df` for each corner's
 /// actuator force, for designing state feedback (LQR).
 pub fn force_input(vehicle: &Vehicle) -> Result<Vec<f64>> {

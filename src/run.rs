@@ -6,8 +6,8 @@ use crate::dynamics::{Coeffs, ACT, CTRL, N_STATE};
 use crate::error::{check_positive, Error, Result};
 use crate::integrator::{LaneRun, NoiseSpec, Observer, Sample};
 use crate::lanes::Real;
-use crate::linear::{check_bump_stop_step, check_step};
-use crate::road::{check_resolved, AnyRoad};
+use crate::linear::{check_bump_stop_step, check_step, static_rest};
+use crate::road::{check_resolved, AnyRoad, Road};
 use crate::stationary::StationaryResponse;
 use crate::vehicle::{Vehicle, N_PLANT};
 
@@ -183,8 +183,23 @@ impl<T: Real> Observer<T> for Traces {
     }
 }
 
-/// Initial plant state (14 values, deviations from equilibrium); zeros when `None`.
+/// Initial plant state (14 values, deviations from equilibrium); [`rest_state`] when `None`.
 pub type InitialState = Option<[f64; N_PLANT]>;
+
+/// Where a run from rest starts: every state 0 (static equilibrium on a flat road), except on
+/// a measured profile, where the car starts in static equilibrium ([`static_rest`]) on the
+/// heights under its wheels at t = 0 (front axle at x = 0, rear at x = -L; the profile holds
+/// its first heights before its start). A profile referenced to its start (Python's default
+/// `datum="start"`) has height 0 there, so this is 0 too, bit for bit.
+pub fn rest_state(vehicle: &Vehicle, road: &AnyRoad) -> Result<[f64; N_PLANT]> {
+    match road {
+        AnyRoad::Profile(p) => {
+            let (front, rear) = (p.sample(0.0), p.sample(-vehicle.wheelbase()));
+            static_rest(vehicle, [front.left, front.right, rear.left, rear.right])
+        }
+        _ => Ok([0.0; N_PLANT]),
+    }
+}
 
 /// Simulates one run and keeps every sample. Refuses, before any step, an unstable closed loop,
 /// a step RK4 cannot integrate stably, a road or sensor-noise band the step cannot resolve,
@@ -208,6 +223,8 @@ pub fn simulate(
             ));
         }
         x0[..N_PLANT].copy_from_slice(&init);
+    } else {
+        x0[..N_PLANT].copy_from_slice(&rest_state(vehicle, road)?);
     }
     simulate_from(vehicle, controller, road, timing, reference, x0, hardware)
 }

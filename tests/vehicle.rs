@@ -119,3 +119,64 @@ fn bad_cars_name_the_field() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn static_rest_is_the_car_placed_on_the_road() {
+    // Against MODEL.md's statics written out here. On heights with each track's front and
+    // rear corner equal (a plane under the car), the rigid placement of the whole car: heave
+    // the mean, roll (left - right) / w (left side up positive), no pitch, the wheels on the
+    // road, nothing deflected. On a warped set of heights, the seven force balances of
+    // MODEL.md's plant (body heave, pitch, roll; each wheel) with every velocity 0.
+    use damperx::linear::static_rest;
+    let v = Vehicle {
+        a: 1.2,
+        b: 1.5,
+        track: 1.6,
+        ..Vehicle::default()
+    };
+    assert_eq!(static_rest(&v, [0.0; 4]).unwrap(), [0.0; N_PLANT]);
+    let (zl, zr) = (2.13, 2.07);
+    let x = static_rest(&v, [zl, zr, zl, zr]).unwrap();
+    let want = [
+        0.5 * (zl + zr),
+        0.0,
+        0.0,
+        0.0,
+        (zl - zr) / v.track,
+        0.0,
+        zl,
+        0.0,
+        zr,
+        0.0,
+        zl,
+        0.0,
+        zr,
+        0.0,
+    ];
+    for i in 0..N_PLANT {
+        assert!(
+            (x[i] - want[i]).abs() < 1e-13,
+            "state {i}: {} vs {}",
+            x[i],
+            want[i]
+        );
+    }
+    let w = [0.01, -0.02, 0.03, 0.005];
+    let x = static_rest(&v, w).unwrap();
+    let l = [-v.a, -v.a, v.b, v.b];
+    let s = [v.track / 2.0, -v.track / 2.0, v.track / 2.0, -v.track / 2.0];
+    let k = [v.ksf, v.ksf, v.ksr, v.ksr];
+    let f: Vec<f64> = (0..4)
+        .map(|i| -k[i] * (x[0] + l[i] * x[2] + s[i] * x[4] - x[6 + 2 * i]))
+        .collect();
+    let scale = v.kt * 0.03;
+    assert!(f.iter().sum::<f64>().abs() < 1e-9 * scale);
+    assert!((0..4).map(|i| l[i] * f[i]).sum::<f64>().abs() < 1e-9 * scale);
+    assert!((0..4).map(|i| s[i] * f[i]).sum::<f64>().abs() < 1e-9 * scale);
+    for i in 0..4 {
+        let wheel = -f[i] - v.kt * (x[6 + 2 * i] - w[i]);
+        assert!(wheel.abs() < 1e-9 * scale, "wheel {i}: {wheel}");
+        assert_eq!(x[7 + 2 * i], 0.0);
+    }
+    assert!(static_rest(&v, [f64::NAN, 0.0, 0.0, 0.0]).is_err());
+}

@@ -30,6 +30,7 @@ from .controllers import LTI_MAX_ORDER, LTI_MEASUREMENTS, LTIController
 from .actuator import Actuator, SensorNoise
 from .errors import (
     DamperxError,
+    DatumWarning,
     DivergenceError,
     NonStationaryWarning,
     ModelValidityWarning,
@@ -100,6 +101,7 @@ __all__ = [
     "TooLargeError",
     "DivergenceError",
     "ModelValidityWarning",
+    "DatumWarning",
     "MissingDependencyError",
 ]
 from . import study

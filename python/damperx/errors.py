@@ -20,6 +20,7 @@ __all__ = [
     "DivergenceError",
     "NonStationaryWarning",
     "ModelValidityWarning",
+    "DatumWarning",
     "MissingDependencyError",
 ]
 
@@ -73,6 +74,13 @@ class NonStationaryWarning(UserWarning):
 class ModelValidityWarning(UserWarning):
     """A result computed outside the model's range of validity (e.g. a linear tyre that
     pulls the wheel onto the road): the numbers are those of the model, not of a car."""
+
+
+class DatumWarning(UserWarning):
+    """Road heights kept on a datum far from the road (``ProfileRoad(datum="none")`` of
+    surveyed elevations): every state is a deviation from the car's equilibrium on a road of
+    height 0, so body heave, its metrics and a controller that feeds back body position see
+    the offset as if the car stood that far above its equilibrium."""
 
 
 class MissingDependencyError(DamperxError, ImportError):

@@ -11,14 +11,14 @@ import numpy as np
 from . import _native
 from .checks import NativeHandle
 from .crg import read_crg
-from .errors import check_real, param_error
+from .errors import DatumWarning, check_real, param_error
 from .facts import ISO8608_DEFAULT_N_MAX, ISO8608_DEFAULT_N_MIN, ISO8608_DEFAULT_WAVINESS
 # Roughness of measured profiles (numpy/scipy statistics, in their own module), shown here.
 from .roughness import ISO8608Fit, fit_iso8608, iri
 
 __all__ = [
     "FlatRoad", "SineRoad", "BumpRoad", "ProfileRoad", "RoadExtentWarning", "ISO8608Road",
-    "iri", "fit_iso8608", "ISO8608Fit",
+    "iri", "fit_iso8608", "ISO8608Fit", "DATUM_OFFSET_RATIO",
 ]  # fmt: skip
 
 
@@ -124,39 +124,87 @@ class BumpRoad(_FixedRoad):
 
 
 class ProfileRoad(_FixedRoad):
-    """A measured two-track profile, linearly interpolated, zero outside its extent.
+    """A measured two-track profile, linearly interpolated, holding its end heights before its
+    first and past its last point.
 
     Its shortest wavelength is twice its smallest sample spacing (the Nyquist wavelength of
     the interpolant), and a run must cross that in at least ``damperx.MIN_STEPS_PER_PERIOD``
     = 8 steps: ``dx_min >= 4 speed dt``, else the run is refused (``ParameterError`` naming
     ``dt``). :meth:`resample` turns a finer profile into a drivable one.
 
+    Every state of a run is a deviation from the car's equilibrium on a road of height 0, so
+    the heights are first referenced to a ``datum``: a profile of surveyed elevations (a road
+    scan 2.1 m above its survey datum) would otherwise be driven as a road 2.1 m above the
+    car. Before ``x[0]`` and past ``x[-1]`` the road is flat at the first and last heights
+    (after the datum), so neither axle meets a step the road does not have, and a run from
+    rest starts with the car in static equilibrium on the heights under its wheels (0 under
+    both axles with ``datum="start"``; else the car is placed on them, and a controller that
+    feeds back body position then acts on that offset from t = 0).
+
     Parameters
     ----------
     x : array_like, shape (n,)
         Strictly increasing distances, m (n >= 2). The front wheels are at ``x = 0`` at
-        ``t = 0``; the rear wheels, a wheelbase behind, see zero before ``x[0]``.
+        ``t = 0``, the rear wheels a wheelbase behind.
     left, right : array_like, shape (n,)
-        Track heights at ``x``, m.
-    outside : {"warn", "zero", "error"}, optional
-        What a run that drives the front wheels past ``x[-1]`` gets: the road is 0 there in
-        every case; ``"warn"`` (default) says so with a :class:`RoadExtentWarning`, ``"zero"``
-        accepts it silently (a profile followed by flat road), ``"error"`` refuses the run
-        with a ``ParameterError`` naming ``duration``.
+        Track heights at ``x``, m, from any datum.
+    outside : {"warn", "hold", "error"}, optional
+        What a run that drives the front wheels past ``x[-1]`` gets: the road holds its last
+        heights there in every case; ``"warn"`` (default) says so with a
+        :class:`RoadExtentWarning`, ``"hold"`` accepts it silently (a profile followed by flat
+        road), ``"error"`` refuses the run with a ``ParameterError`` naming ``duration``.
+        (``"zero"``, its old name, still works, with a ``DeprecationWarning``.)
+    datum : {"start", "mean", "plane", "none"}, optional
+        What the heights are measured from: ``"start"`` (default) each track's height at
+        ``x = 0``, where the front wheels start (the first height when the profile starts
+        later); ``"mean"`` each track's mean over the samples; ``"plane"`` the least-squares
+        plane through both tracks, ``a + g x`` on the mean of the tracks plus half the
+        constant cross-offset ``c`` on the left and minus it on the right (grade and
+        cross-slope, which a linear ride model should not see as excitation); ``"none"`` the
+        heights as given, with a :class:`damperx.DatumWarning` when their mean lies more than
+        :data:`DATUM_OFFSET_RATIO` standard deviations from 0. :attr:`left` and
+        :attr:`right` hold the heights after the datum. :func:`iri` and
+        :func:`fit_iso8608` do not depend on it (the IRI sees slopes relative to their
+        start, the PSD fit detrends).
     """
 
-    def __init__(self, x: Any, left: Any, right: Any, outside: str = "warn") -> None:
-        self.x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
-        self.left = np.ascontiguousarray(left, dtype=np.float64).reshape(-1)
-        self.right = np.ascontiguousarray(right, dtype=np.float64).reshape(-1)
-        if outside not in _OUTSIDE:
+    def __init__(self, x: Any, left: Any, right: Any, outside: str = "warn",
+                 datum: str = "start") -> None:  # fmt: skip
+        self._setup(x, left, right, outside, datum, stacklevel=3)
+
+    def _setup(self, x: Any, left: Any, right: Any, outside: str, datum: str,
+               stacklevel: int) -> None:  # fmt: skip
+        x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
+        left = np.ascontiguousarray(left, dtype=np.float64).reshape(-1)
+        right = np.ascontiguousarray(right, dtype=np.float64).reshape(-1)
+        self.outside = _outside(outside, stacklevel + 1)
+        if datum not in _DATUMS:
             raise param_error(
-                "outside",
-                f"outside = {outside!r} is invalid: expected one of "
-                f"{_OUTSIDE}",
-            )  # fmt: skip
-        self.outside = outside
+                "datum",
+                f"datum = {datum!r} is invalid: expected one of {_DATUMS}",
+            )
+        self.datum = datum
+        # The engine checks the arrays (shape, finite, increasing x) and names the bad entry,
+        # before the datum mixes the entries.
+        _native.Road({"kind": "profile", "x": x, "left": left, "right": right})
+        self.x = x
+        self.left, self.right = _referenced(x, left, right, datum)
+        if datum == "none":
+            _warn_offset(left, right, stacklevel + 1)
         self._to_native()
+
+    @classmethod
+    def _of_heights(cls, x: Any, left: Any, right: Any, outside: str, datum: str) -> ProfileRoad:
+        """A profile of heights already referenced to ``datum`` (a study worker's copy, a
+        resampled profile): the arrays are taken as they are, bit for bit."""
+        road = cls.__new__(cls)
+        road.x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
+        road.left = np.ascontiguousarray(left, dtype=np.float64).reshape(-1)
+        road.right = np.ascontiguousarray(right, dtype=np.float64).reshape(-1)
+        road.outside = _outside(outside, 3)
+        road.datum = datum
+        road._to_native()
+        return road
 
     @classmethod
     def from_crg(
@@ -164,8 +212,9 @@ class ProfileRoad(_FixedRoad):
         path: Any,
         offset: float = 0.0,
         track: float = 1.59,
-        outside: str = "warn",
+        outside: str | None = None,
         missing: str = "error",
+        datum: str = "start",
     ) -> ProfileRoad:
         """The two wheel tracks of an ASAM OpenCRG road surface (see :mod:`damperx.crg`).
 
@@ -173,26 +222,34 @@ class ProfileRoad(_FixedRoad):
         ``offset + track/2`` (left) and ``offset - track/2`` (right), m, v positive to the
         left, each interpolated linearly between the long sections; ``x`` is the distance
         along the reference line from the file's first row (so the front wheels start there).
+        The reference line's curvature (its ``phi`` channel) does not change the heights
+        along it: a car following the line drives the distance u, whatever its heading.
 
         Parameters
         ----------
         path : str or PathLike
-            An OpenCRG file (LRFI, LDFI, KRBI or KDBI data).
+            An OpenCRG file (LRFI, LDFI, KRBI or KDBI data, or a ``$ROAD_CRG_FILE`` reference
+            to one).
         offset : float
             Lateral position of the car's centre line, m.
         track : float
             Distance between the wheel tracks, m (the paper's car: 1.59).
-        outside : {"warn", "zero", "error"}
-            As for :class:`ProfileRoad`.
+        outside : {None, "warn", "hold", "error"}
+            As for :class:`ProfileRoad`; None (default) is ``"error"`` when the file's
+            options make a query past the ends an error (``BORDER_MODE_U = 0``), else
+            ``"warn"``.
         missing : {"error", "interpolate"}
             A missing value (``*`` / NaN) under a track is refused naming its line, or filled
             linearly along the reference line.
+        datum : {"start", "mean", "plane", "none"}
+            As for :class:`ProfileRoad`: OpenCRG heights are elevations, e.g. 2.1 m above the
+            survey datum for the format's measured Belgian block.
 
         Raises
         ------
         ParameterError
             A malformed file (naming the file and line), tracks outside the surface (naming
-            ``offset``), bad ``track`` or ``missing``.
+            ``offset``), bad ``track``, ``missing`` or ``datum``.
         """
         offset, track = check_real("offset", offset), check_real("track", track)
         if not (np.isfinite(offset) and np.isfinite(track) and track > 0):
@@ -207,9 +264,15 @@ class ProfileRoad(_FixedRoad):
                 f"missing = {missing!r} is invalid: expected 'error' "
                 "or 'interpolate'",
             )  # fmt: skip
+        if datum not in _DATUMS:
+            raise param_error("datum", f"datum = {datum!r} is invalid: expected one of {_DATUMS}")
         surface = read_crg(path)
         left, right = surface.tracks(offset + track / 2, offset - track / 2, missing)
-        return cls(surface.u - surface.u[0], left, right, outside=outside)
+        if outside is None:
+            outside = surface.outside or "warn"
+        road = cls.__new__(cls)
+        road._setup(surface.u - surface.u[0], left, right, outside, datum, stacklevel=3)
+        return road
 
     def _spec(self) -> dict[str, Any]:
         return {"kind": "profile", "x": self.x, "left": self.left, "right": self.right}
@@ -218,42 +281,105 @@ class ProfileRoad(_FixedRoad):
         """This profile averaged over a moving window of ``dx`` m and resampled every ``dx`` m.
 
         Each new height, at ``x[0] + k dx`` up to the first point at or past ``x[-1]``, is the
-        exact mean of this profile (its linear interpolant, zero outside the extent) over the
-        window of length ``dx`` centred there. The average passes a wavelength ``lambda`` by
-        ``sinc(dx / lambda)``: 0.9 at ``4 dx``, 0.64 at the new grid's Nyquist wavelength
-        ``2 dx``, 0 at ``dx``, so detail the new grid cannot carry is smoothed, not aliased.
-        To drive it at ``speed`` with step ``dt``, take ``dx >= 4 speed dt``.
+        exact mean of this profile (its linear interpolant, holding its end heights outside
+        the extent) over the window of length ``dx`` centred there. The average passes a
+        wavelength ``lambda`` by ``sinc(dx / lambda)``: 0.9 at ``4 dx``, 0.64 at the new
+        grid's Nyquist wavelength ``2 dx``, 0 at ``dx``, so detail the new grid cannot carry is
+        smoothed, not aliased. To drive it at ``speed`` with step ``dt``, take
+        ``dx >= 4 speed dt``.
 
         Returns
         -------
         ProfileRoad
-            With the same ``outside`` setting.
+            With the same ``outside`` and ``datum``; its heights are the averages of this
+            profile's (already referenced) heights, taken as they are.
         """
         dx = check_real("dx", dx)
         x, left, right = self._to_native().resample(dx)
-        return ProfileRoad(x, left, right, outside=self.outside)
+        return ProfileRoad._of_heights(x, left, right, self.outside, self.datum)
 
     def _check_extent(self, distance: float, stacklevel: int) -> None:
         """Apply ``outside`` to a run whose front wheels travel ``distance`` m."""
         end = float(self.x[-1])
-        if distance <= end or self.outside == "zero":
+        if distance <= end or self.outside == "hold":
             return
         msg = (f"the run drives the front wheels to {distance:g} m but the profile ends at "
-               f"{end:g} m: the road is 0 beyond it")  # fmt: skip
+               f"{end:g} m: the road holds its last heights beyond it")  # fmt: skip
         if self.outside == "error":
             raise param_error("duration", f"duration: {msg} (ProfileRoad(outside='error'))")
-        warnings.warn(f"{msg}; ProfileRoad(outside='zero') accepts this silently",
+        warnings.warn(f"{msg}; ProfileRoad(outside='hold') accepts this silently",
                       RoadExtentWarning, stacklevel=stacklevel)  # fmt: skip
 
     def __repr__(self) -> str:
-        return f"ProfileRoad(n={self.x.size}, x=[{self.x[0]:g}, {self.x[-1]:g}] m)"
+        return (f"ProfileRoad(n={self.x.size}, x=[{self.x[0]:g}, {self.x[-1]:g}] m, "
+                f"datum={self.datum!r})")  # fmt: skip
 
 
 class RoadExtentWarning(UserWarning):
     """A run drives past the end of a measured :class:`ProfileRoad`."""
 
 
-_OUTSIDE = ("warn", "zero", "error")
+_OUTSIDE = ("warn", "hold", "error")
+_DATUMS = ("start", "mean", "plane", "none")
+
+#: ``ProfileRoad(datum="none")`` warns (:class:`damperx.DatumWarning`) when the larger of the
+#: tracks' mean heights lies more than this many of their (larger) standard deviations from 0.
+DATUM_OFFSET_RATIO = 10.0
+
+
+def _outside(outside: Any, stacklevel: int) -> str:
+    """The checked ``outside`` setting (the old ``"zero"`` read as ``"hold"``, warning)."""
+    if outside == "zero":
+        warnings.warn("outside='zero' is deprecated: it is now 'hold' (past its end a profile "
+                      "holds its last heights)", DeprecationWarning,
+                      stacklevel=stacklevel)  # fmt: skip
+        return "hold"
+    if outside not in _OUTSIDE:
+        raise param_error(
+            "outside",
+            f"outside = {outside!r} is invalid: expected one of {_OUTSIDE}",
+        )
+    return str(outside)
+
+
+def _referenced(x: np.ndarray, left: np.ndarray, right: np.ndarray,
+                datum: str) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """``(left, right)`` measured from ``datum`` (see :class:`ProfileRoad`).
+
+    The datum is removed once, when the road is made, with numpy (its least squares for the
+    plane): this shapes the input the engine then receives as fixed arrays, so it is part of
+    validating the road, not of the numerics of a run, and moves no bit of a run's
+    arithmetic."""
+    if datum == "none":
+        return left.copy(), right.copy()
+    if datum == "start":
+        return left - np.interp(0.0, x, left), right - np.interp(0.0, x, right)
+    if datum == "mean":
+        return left - left.mean(), right - right.mean()
+    # plane: left = a + g x + c/2, right = a + g x - c/2, least squares over both tracks
+    xc = x - x.mean()  # centred, for the conditioning of the fit
+    ones = np.ones_like(x)
+    design = np.block([[ones[:, None], xc[:, None], 0.5 * ones[:, None]],
+                       [ones[:, None], xc[:, None], -0.5 * ones[:, None]]])  # fmt: skip
+    (a, g, c), *_ = np.linalg.lstsq(design, np.concatenate([left, right]), rcond=None)
+    trend = a + g * xc
+    return left - (trend + 0.5 * c), right - (trend - 0.5 * c)
+
+
+def _warn_offset(left: np.ndarray, right: np.ndarray, stacklevel: int) -> None:
+    """The :class:`damperx.DatumWarning` of ``datum="none"`` heights far from 0."""
+    offset = max(abs(float(left.mean())), abs(float(right.mean())))
+    spread = max(float(left.std()), float(right.std()))
+    if offset > DATUM_OFFSET_RATIO * spread and offset > 0.0:
+        ratio = f"{offset / spread:.3g} times" if spread > 0 else "infinitely many times"
+        warnings.warn(
+            f"ProfileRoad(datum='none'): the heights' mean lies {offset:.4g} m from 0, "
+            f"{ratio} their standard deviation ({spread:.3g} m): the run measures every state "
+            f"from a road of height 0, so body heave, its metrics and a controller that feeds "
+            f"back body position see the car {offset:.4g} m from its equilibrium; "
+            "datum='start' (the default), 'mean' or 'plane' references the heights to the road",
+            DatumWarning, stacklevel=stacklevel,
+        )  # fmt: skip
 
 
 _COHERENCES = ("isotropic", "independent", "identical")

@@ -53,7 +53,7 @@ _PARAMETER_COLUMNS = {
     "road_type": "", "road_class": "", "waviness": "1", "n_min": "cycle/m",
     "n_max": "cycle/m", "coherence": "", "track_width": "m", "length": "m", "amplitude": "m",
     "wavelength": "m", "phase_deg": "degree", "height": "m", "ramp": "m", "top": "m",
-    "start": "m", "left": "1", "right": "1", "profile_file": "", "profile_outside": "",
+    "start": "m", "left": "1", "right": "1", "profile_file": "", "profile_outside": "", "profile_datum": "",
     "profile_offset": "m",
     # run
     "speed": "m/s", "duration": "s", "dt": "s", "warmup": "s", "seat_x": "m", "seat_y": "m",

@@ -1,12 +1,20 @@
 //! A measured two-track profile ([`ProfileRoad`]): heights (m) at strictly increasing
-//! distances (m), linearly interpolated, zero outside; and its smoothing resample, which makes a
-//! profile finer than a run's step resolves drivable.
+//! distances (m), linearly interpolated, holding its end values before its first and past its
+//! last point; and its smoothing resample, which makes a profile finer than a run's step
+//! resolves drivable.
+//!
+//! Holding the ends (rather than dropping to zero) is what keeps a measured road from growing a
+//! step it does not have: a profile of surveyed elevations, or one whose first height is not
+//! zero, would otherwise put the rear axle (at x = -L when the run starts) on a road of height
+//! 0 and the front one on the profile. Python's `ProfileRoad(datum=...)` references the heights
+//! before they get here; what is driven beyond the data is flat at the end heights.
 
 use super::{Feature, Road, ShortestWavelength, TrackSample};
 use crate::error::{check_finite, check_positive, Error, Result};
 
 /// A measured two-track profile: heights at strictly increasing distances, linearly
-/// interpolated, zero outside `[x[0], x[n-1]]`.
+/// interpolated, `(left[0], right[0])` before `x[0]` and `(left[n-1], right[n-1])` past
+/// `x[n-1]` (slope 0 there).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProfileRoad {
     x: Vec<f64>,
@@ -85,8 +93,8 @@ impl ProfileRoad {
 
     /// The profile smoothed by a moving average of length `dx` (m) and resampled on the
     /// uniform grid `x[0] + k dx` up to the first point at or past `x[n-1]`: the new height at
-    /// each grid point is the exact mean of this profile (its linear interpolant, zero outside
-    /// the extent) over the window of length `dx` centred there. The average's response is
+    /// each grid point is the exact mean of this profile (its linear interpolant, holding its
+    /// end values outside the extent) over the window of length `dx` centred there. The average's response is
     /// `sinc(n dx)` (n in cycle/m): 0.64 at the new grid's Nyquist wavenumber `1/(2 dx)`, 0 at
     /// `1/dx`, 0.9 at `1/(4 dx)`. This is how a profile finer than a run's step resolves is
     /// made drivable: `dx >= MIN_STEPS_PER_PERIOD speed dt / 2`.
@@ -131,14 +139,15 @@ impl ProfileRoad {
         cum
     }
 
-    /// `int_{-inf}^{x}` of the zero-extended interpolant of `v`, given its [`cumulative`] sums.
+    /// `int_{x[0]}^{x}` (negative for `x < x[0]`) of the interpolant of `v` extended by its end
+    /// values, given its [`cumulative`] sums.
     fn integral_to(&self, v: &[f64], cum: &[f64], x: f64) -> f64 {
         let n = self.x.len();
         if x <= self.x[0] {
-            return 0.0;
+            return (x - self.x[0]) * v[0];
         }
         if x >= self.x[n - 1] {
-            return cum[n - 1];
+            return cum[n - 1] + (x - self.x[n - 1]) * v[n - 1];
         }
         let i = self.segment(x).unwrap_or(n - 2);
         let (xa, h) = (self.x[i], self.x[i + 1] - self.x[i]);
@@ -154,7 +163,8 @@ impl ProfileRoad {
         Self::new(x, left, right)
     }
 
-    /// Index of the segment `[x_i, x_{i+1}]` that holds `x`, or None outside the profile.
+    /// Index of the segment `[x_i, x_{i+1}]` that holds `x`, or None outside the profile (and
+    /// for NaN).
     #[inline]
     fn segment(&self, x: f64) -> Option<usize> {
         let n = self.x.len();
@@ -173,7 +183,20 @@ impl Road for ProfileRoad {
     #[inline]
     fn sample(&self, x: f64) -> TrackSample {
         let Some(i) = self.segment(x) else {
-            return TrackSample::default();
+            let n = self.x.len();
+            let end = if x < self.x[0] {
+                0
+            } else if x > self.x[n - 1] {
+                n - 1
+            } else {
+                return TrackSample::default(); // NaN
+            };
+            return TrackSample {
+                left: self.left[end],
+                right: self.right[end],
+                left_slope: 0.0,
+                right_slope: 0.0,
+            };
         };
         let (x0, x1) = (self.x[i], self.x[i + 1]);
         let w = (x - x0) / (x1 - x0);
@@ -205,7 +228,8 @@ mod tests {
     #[test]
     fn interpolant_and_slopes_are_the_segments() {
         // Hand values on a non-uniform grid (bisection lookup) and on a uniform one (O(1)
-        // lookup): linear between samples, the segment's slope, zero outside the extent.
+        // lookup): linear between samples, the segment's slope, the end values (slope 0)
+        // outside the extent.
         let p = ProfileRoad::new(
             vec![0.0, 1.0, 1.5, 4.0],
             vec![0.0, 0.02, -0.01, 0.04],
@@ -218,21 +242,32 @@ mod tests {
         assert_eq!((s.right, s.right_slope), (0.01, 0.0));
         let s = p.sample(4.0);
         assert!((s.left - 0.04).abs() < 1e-15 && (s.left_slope - 0.02).abs() < 1e-15);
-        assert_eq!(p.sample(-0.1), TrackSample::default());
-        assert_eq!(p.sample(4.01), TrackSample::default());
+        let held = |left, right| TrackSample {
+            left,
+            right,
+            left_slope: 0.0,
+            right_slope: 0.0,
+        };
+        assert_eq!(p.sample(-0.1), held(0.0, 0.01));
+        assert_eq!(p.sample(-1e9), held(0.0, 0.01));
+        assert_eq!(p.sample(4.01), held(0.04, 0.01));
+        assert_eq!(p.sample(1e9), held(0.04, 0.01));
         assert_eq!(p.sample(f64::NAN), TrackSample::default());
         let u = ProfileRoad::uniform(-1.0, 0.5, vec![0.0, 1.0, 3.0], vec![0.0; 3]).unwrap();
         assert_eq!(u.x(), &[-1.0, -0.5, 0.0]);
         let s = u.sample(-0.25);
         assert!((s.left - 2.0).abs() < 1e-15 && (s.left_slope - 4.0).abs() < 1e-15);
+        assert_eq!(u.sample(-3.0), held(0.0, 0.0));
+        assert_eq!(u.sample(0.5), held(3.0, 0.0));
         assert_eq!(p.shortest_wavelength().unwrap().wavelength, 1.0);
     }
 
     #[test]
     fn resample_is_the_moving_average() {
         // A linear profile's mean over any window inside it is its value at the centre
-        // (exact), and the profile is zero outside, so a window over the end averages in
-        // zeros: at the last point x1 the window [x1 - dx/2, x1 + dx/2] holds half the line.
+        // (exact), and the profile holds its end values outside, so a window over an end
+        // averages in the held height: at the last point x1 the window [x1 - dx/2, x1 + dx/2]
+        // holds half the line and half the constant 0.01 x1.
         let x: Vec<f64> = (0..=100).map(|i| i as f64 * 0.1).collect();
         let left: Vec<f64> = x.iter().map(|&x| 0.01 * x).collect();
         let p = ProfileRoad::new(x, left, vec![0.0; 101]).unwrap();
@@ -243,9 +278,12 @@ mod tests {
             let c = k as f64 * 0.5;
             assert!((v - 0.01 * c).abs() < 1e-15, "k={k}: {v}");
         }
-        // Last window [9.75, 10.25]: integral of 0.01 x over [9.75, 10] divided by 0.5.
-        let last = 0.01 * (10.0f64.powi(2) - 9.75f64.powi(2)) / 2.0 / 0.5;
+        // Last window [9.75, 10.25]: integral of 0.01 x over [9.75, 10] plus 0.25 * 0.1 (the
+        // held end), divided by 0.5; the first window [-0.25, 0.25] holds 0 then rises.
+        let last = (0.01 * (10.0f64.powi(2) - 9.75f64.powi(2)) / 2.0 + 0.25 * 0.1) / 0.5;
         assert!((l[20] - last).abs() < 1e-15, "{} vs {last}", l[20]);
+        let first = 0.01 * 0.25f64.powi(2) / 2.0 / 0.5;
+        assert!((l[0] - first).abs() < 1e-17, "{} vs {first}", l[0]);
         // A sine of wavenumber n is attenuated by sinc(n dx) (the documented response),
         // measured at a crest away from the ends.
         let n = 0.4;

@@ -141,7 +141,7 @@ def test_profile_spacing_rule_and_resample():
     # the smallest spacing counts: one close pair in a coarse profile refuses it too
     xs = np.array([0.0, 1.0, 1.05, 2.0, 3.0])
     with pytest.raises(damperx.ParameterError, match="spacing 0.05 m"):
-        damperx.simulate(car, damperx.PD(), damperx.ProfileRoad(xs, xs * 0 + 0.01, xs * 0), SPEED, 0.1)
+        damperx.simulate(car, damperx.PD(), damperx.ProfileRoad(xs, 0.01 * xs, xs * 0), SPEED, 0.1)
     # resampled at 4 v dt it runs
     coarse = prof.resample(N * SPEED * 1e-3 / 2)
     damperx.simulate(car, damperx.PD(), coarse, SPEED, 0.5)
@@ -154,18 +154,20 @@ def test_resample_is_the_moving_average():
     k, amp, h = 2 * np.pi / 1.3, 0.02, 1e-3
     x = np.linspace(0.0, 20.0, 20001)
     tol = 1.05 * amp * k**2 * h**2 / 12
-    prof = damperx.ProfileRoad(x, amp * np.sin(k * x), amp * np.cos(k * x), outside="zero")
+    prof = damperx.ProfileRoad(x, amp * np.sin(k * x), amp * np.cos(k * x), outside="hold",
+                               datum="none")  # fmt: skip
     dx = 0.25
     r = prof.resample(dx)
     np.testing.assert_allclose(r.x, np.arange(81) * dx, rtol=0, atol=1e-12)
     gain = np.sin(k * dx / 2) / (k * dx / 2)
-    inner = slice(1, -1)  # the end windows reach past the extent, where the road is 0
+    inner = slice(1, -1)  # the end windows reach past the extent, where the road holds
     np.testing.assert_allclose(r.left[inner], amp * gain * np.sin(k * r.x[inner]), rtol=0, atol=tol)
     np.testing.assert_allclose(r.right[inner], amp * gain * np.cos(k * r.x[inner]), rtol=0, atol=tol)
-    # the first window is half outside: the mean of A cos over [0, dx/2], halved by the zeros
-    want0 = amp * np.sin(k * dx / 2) / k / dx
+    # the first window is half before the start, where the road holds its first height A:
+    # (A dx/2 + the integral of A cos over [0, dx/2]) / dx
+    want0 = amp / 2 + amp * np.sin(k * dx / 2) / k / dx
     assert abs(r.right[0] - want0) < tol
-    assert r.outside == "zero"
+    assert r.outside == "hold" and r.datum == "none"
     with pytest.raises(damperx.ParameterError) as exc:
         prof.resample(0.0)
     assert exc.value.parameter == "dx"

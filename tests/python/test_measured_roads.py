@@ -100,7 +100,7 @@ def test_crg_tracks_equal_the_known_surface(tmp_path, fmt, numbered, tol):
     p = tmp_path / f"s_{fmt}.crg"
     write_crg(p, U, V, z, fmt=fmt, numbered=numbered)
     offset, track = 0.1, 1.59
-    road = damperx.ProfileRoad.from_crg(p, offset=offset, track=track)
+    road = damperx.ProfileRoad.from_crg(p, offset=offset, track=track, datum="none")
     vl, vr = offset + track / 2, offset - track / 2
     np.testing.assert_allclose(road.x, U - U[0], rtol=0, atol=1e-12)
     np.testing.assert_allclose(road.left, _surface(U, np.array([vl]))[:, 0], rtol=0, atol=tol)
@@ -108,7 +108,8 @@ def test_crg_tracks_equal_the_known_surface(tmp_path, fmt, numbered, tol):
 
 
 def test_crg_slope_banking_and_explicit_u(tmp_path):
-    # z = section + integral of the slope (trapezoid; exact for a linear slope) + banking * v
+    # z = section + the sum of slope * increment (row k's slope belongs to the interval ending
+    # at row k, the first row's is unused) + banking * v
     z = _surface(U, V)
     slope = 0.01 + 0.001 * U
     banking = np.full(U.size, 0.03)
@@ -116,10 +117,10 @@ def test_crg_slope_banking_and_explicit_u(tmp_path):
     write_crg(p, U, V, z, fmt="LDFI", slope=slope, banking=banking, explicit_u=True,
               extra_header="REFERENCE_LINE_START_Z = 2.0")  # fmt: skip
     s = damperx.crg.read_crg(p)
-    z_ref = 2.0 + 0.01 * (U - U[0]) + 0.0005 * (U**2 - U[0] ** 2)
+    z_ref = 2.0 + np.concatenate([[0.0], np.cumsum(slope[1:] * np.diff(U))])
     want = z + z_ref[:, None] + 0.03 * V[None, :]
     np.testing.assert_allclose(s.z, want, rtol=0, atol=1e-12)
-    road = damperx.ProfileRoad.from_crg(p, offset=0.0, track=1.0)
+    road = damperx.ProfileRoad.from_crg(p, offset=0.0, track=1.0, datum="none")
     np.testing.assert_allclose(road.left, want[:, 4], rtol=0, atol=1e-12)  # v = +0.5
 
 
@@ -145,7 +146,8 @@ def test_crg_missing_values(tmp_path):
     head_lines = p.read_bytes().split(b"$$$$")[0].count(b"\n") + 1  # the separator line
     with pytest.raises(damperx.ParameterError, match=rf"line {head_lines + 11}: .*left track"):
         damperx.ProfileRoad.from_crg(p, offset=0.0, track=1.59)
-    road = damperx.ProfileRoad.from_crg(p, offset=0.0, track=1.59, missing="interpolate")
+    road = damperx.ProfileRoad.from_crg(p, offset=0.0, track=1.59, missing="interpolate",
+                                        datum="none")  # fmt: skip
     want = _surface(U, np.array([0.795]))[:, 0]
     # the gap is filled linearly along u from its neighbours
     assert abs(road.left[10] - 0.5 * (road.left[9] + road.left[11])) < 1e-7
@@ -160,7 +162,7 @@ def test_crg_missing_values(tmp_path):
          r"line \d+: unknown channel 'texture depth'"),
         (lambda t: t.replace("#:LRFI", "#:XYZW"), r"line \d+: data format 'XYZW'"),
         (lambda t: t.replace("$ROAD_CRG\n", "$ROAD_CRG_MODS\nREFSCALE = 2\n$ROAD_CRG\n"),
-         r"line 3: \$ROAD_CRG_MODS \(modifiers\) is not supported"),
+         r"line 4: \$ROAD_CRG_MODS REFSCALE is not a modifier"),
         (lambda t: t.replace("REFERENCE_LINE_INCREMENT = 0.25", "REFERENCE_LINE_INCREMENT = x"),
          r"line 6: REFERENCE_LINE_INCREMENT = 'x' is not a number"),
         (lambda t: t.replace("D:long section at v = 0.500,m", "D:long section at v = 0.500,mm"),

@@ -1,4 +1,5 @@
-"""Docs that run (issue 13): every Python block of the README (and of docs/guide.md),
+"""Docs that run (issue 13): every Python block of the README (and of docs/guide.md and
+docs/measured_roads.md),
 executed in order in one
 namespace, from a scratch folder (with the README's `damperx sweep --example > study.toml`
 done first, as its console block says). Compared with: the README itself; a block that
@@ -49,7 +50,7 @@ def test_every_python_block_of_the_readme_runs(tmp_path, monkeypatch) -> None:
                              env=dict(os.environ))  # fmt: skip
     assert example.returncode == 0, example.stderr
     (tmp_path / "study.toml").write_text(example.stdout)
-    for doc in ("README.md", "docs/guide.md"):
+    for doc in ("README.md", "docs/guide.md", "docs/measured_roads.md"):
         ns: dict = {"__name__": "readme"}
         for line, code in _blocks(doc):
             try:

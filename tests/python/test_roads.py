@@ -44,29 +44,31 @@ def test_profile_road_equals_sine_road():
     dt = 1.5e-4
     x = np.arange(-v.wheelbase - 1.0, SPEED * duration + 1.0, dx)
     k = 2 * np.pi / sine.wavelength
-    prof = damperx.ProfileRoad(x, 0.05 * np.sin(k * x), 0.05 * np.sin(k * x - np.pi / 2))
+    # the sine's own heights (datum "none"), and the sine road's start (every state 0), not
+    # the static equilibrium on the heights under the wheels a profile run starts from
+    prof = damperx.ProfileRoad(x, 0.05 * np.sin(k * x), 0.05 * np.sin(k * x - np.pi / 2),
+                               datum="none")  # fmt: skip
     for ctrl in (damperx.Passive(), damperx.PD(), damperx.LMFC()):
         rs = damperx.simulate(v, ctrl, sine, SPEED, duration, dt=dt)
-        rp = damperx.simulate(v, ctrl, prof, SPEED, duration, dt=dt)
+        rp = damperx.simulate(v, ctrl, prof, SPEED, duration, dt=dt, initial_state=np.zeros(14))
         bound = sine.amplitude * k**2 * dx**2 / 8
         assert np.max(np.abs(rp.road - rs.road)) <= bound * 1.01 + 1e-15
         rel = np.max(np.abs(rp.states - rs.states), axis=0) / np.max(np.abs(rs.states), axis=0)
         assert np.max(rel) < 1e-5, f"{ctrl}: {rel}"
 
 
-def test_profile_road_zero_outside_and_interpolates():
-    """Outside its extent a ProfileRoad is 0; inside it is linear between samples."""
-    v = damperx.Vehicle()
-    pts = ([1.0, 2.0, 3.0], [0.0, 0.04, 0.0], [0.0, 0.02, 0.0])
-    prof = damperx.ProfileRoad(*pts, outside="zero")  # the run drives 10 m, past the end
+def test_profile_road_holds_outside_and_interpolates():
+    """Outside its extent a ProfileRoad holds its end heights; inside it is linear between
+    samples (against numpy's interpolation, which clamps to the ends)."""
+    v = damperx.Vehicle(csf=1000.0, csr=1000.0)
+    xs, left, right = [1.0, 2.0, 3.0], [0.01, 0.04, -0.02], [0.005, 0.02, 0.0]
+    prof = damperx.ProfileRoad(xs, left, right, outside="hold", datum="none")  # drives 10 m
     run = damperx.simulate(v, damperx.Passive(), prof, 10.0, 1.0, dt=1e-3)
     xf = 10.0 * run.t
-    want_left = np.interp(xf, [1.0, 2.0, 3.0], [0.0, 0.04, 0.0], left=0.0, right=0.0)
-    want_right = np.interp(xf, [1.0, 2.0, 3.0], [0.0, 0.02, 0.0], left=0.0, right=0.0)
-    np.testing.assert_allclose(run.road[:, 0], want_left, atol=1e-15)
-    np.testing.assert_allclose(run.road[:, 1], want_right, atol=1e-15)
-    want_rl = np.interp(xf - v.wheelbase, [1.0, 2.0, 3.0], [0.0, 0.04, 0.0], left=0, right=0)
-    np.testing.assert_allclose(run.road[:, 2], want_rl, atol=1e-15)
+    np.testing.assert_allclose(run.road[:, 0], np.interp(xf, xs, left), atol=1e-15)
+    np.testing.assert_allclose(run.road[:, 1], np.interp(xf, xs, right), atol=1e-15)
+    np.testing.assert_allclose(run.road[:, 2], np.interp(xf - v.wheelbase, xs, left), atol=1e-15)
+    assert run.road[0, 2] == 0.01 and run.road[-1, 0] == -0.02
 
 
 @tyre_pulls
@@ -99,5 +101,5 @@ def test_profile_road_end_is_not_passed_silently():
     # within the extent: no warning (filterwarnings = error would fail this test)
     damperx.simulate(v, damperx.Passive(), damperx.ProfileRoad(*pts), 10.0, 1.0)
     with pytest.raises(damperx.ParameterError, match="outside") as exc:
-        damperx.ProfileRoad(*pts, outside="hold")
+        damperx.ProfileRoad(*pts, outside="holds")
     assert exc.value.parameter == "outside"

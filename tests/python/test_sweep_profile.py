@@ -82,7 +82,7 @@ def test_profile_errors_name_the_key(tmp_path) -> None:
         dx.Study({**base, "road": dx.ProfileRoad(x, left, right)})
     with pytest.raises(ValueError, match=r"road\.outside"):
         dx.Study({**base, "road": {"type": "profile", "file": str(tmp_path / "road.csv"),
-                                   "outside": "hold"}})  # fmt: skip
+                                   "outside": "holds"}})  # fmt: skip
 
 
 @pytest.mark.filterwarnings("ignore::damperx.ModelValidityWarning")  # the paper car pulls its tyres; not the subject

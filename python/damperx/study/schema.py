@@ -38,8 +38,11 @@ the same study.
 A ``profile`` road reads ``file``, a CSV of x, left, right in metres (one header line
 allowed), or an ASAM OpenCRG file (``.crg``), whose wheel tracks are taken at ``offset`` (m,
 default 0) -+ half the point's vehicle track (``damperx.ProfileRoad.from_crg``); the file is
-relative to the TOML file, or to the working directory for a dict. The study's hash covers
-the file's contents, and workers receive the arrays, not the path.
+relative to the TOML file, or to the working directory for a dict. ``outside`` and ``datum``
+are those of ``damperx.ProfileRoad`` (a ``.crg`` file whose options refuse queries past its
+ends makes ``outside = "error"`` unless the study sets it). The study's hash covers the
+file's contents (and those of the file a ``.crg`` reference names), and workers receive the
+referenced arrays, not the path.
 
 Points differing only in a field their controller type ignores (``km`` of a skyhook point,
 ``c_sky`` of an LMFC point) are one point. A point's actuator is ``damperx.Actuator`` of the
@@ -129,7 +132,7 @@ _ROAD_TYPES: dict[str, dict[str, str]] = {
         "left": _BOOL, "right": _BOOL,
     },
     "flat": {},
-    "profile": {"file": _STR, "outside": _STR, "offset": _FLOAT},
+    "profile": {"file": _STR, "outside": _STR, "offset": _FLOAT, "datum": _STR},
 }  # fmt: skip
 #: [run] keys that may be axes.
 _RUN_AXES = {
@@ -149,7 +152,7 @@ _RUN_DEFAULTS = {"speed": 20.0, "duration": 10.0, "dt": 1e-3, "seed": 0,
 
 #: Parameter columns of a road's fields in the results (``class`` is a Python keyword).
 _ROAD_COLUMN = {"class": "road_class", "file": "profile_file", "outside": "profile_outside",
-                "offset": "profile_offset"}  # fmt: skip
+                "offset": "profile_offset", "datum": "profile_datum"}  # fmt: skip
 #: The class of each controller and road type (keys as in _CONTROLLER_TYPES, _ROAD_TYPES).
 _CONTROLLER_CLASS = {"passive": Passive, "pd": PD, "lmfc": LMFC, "skyhook": Skyhook,
                      "lti": LTIController}  # fmt: skip

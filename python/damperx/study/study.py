@@ -286,8 +286,9 @@ class Study:
                 )  # fmt: skip
             if _is_crg(rfields["file"]):
                 rfields.setdefault("offset", 0.0)
-                x, left, right = self._crg_tracks(rfields["file"], rfields["offset"],
-                                                  vehicle.track)  # fmt: skip
+                x, left, right, crg_outside = self._crg_tracks(rfields["file"],
+                                                               rfields["offset"],
+                                                               vehicle.track)  # fmt: skip
             elif "offset" in rfields:
                 raise param_error(
                     "road.offset",
@@ -297,7 +298,10 @@ class Study:
                 )  # fmt: skip
             else:
                 x, left, right, _ = self._profile(rfields["file"])
-            kw = {"outside": rfields["outside"]} if "outside" in rfields else {}
+                crg_outside = None
+            kw = {k: rfields[k] for k in ("outside", "datum") if k in rfields}
+            if crg_outside is not None:
+                kw.setdefault("outside", crg_outside)
             road = build("road", ProfileRoad, {"x": x, "left": left, "right": right, **kw}, {})
         else:
             road = build("road", _ROAD_CLASS[rtype], rfields, {"class": "road_class"})
@@ -467,14 +471,18 @@ class Study:
             self._profiles[file] = (*rows, hashlib.sha256(data).hexdigest())
         return self._profiles[file]
 
-    def _crg_tracks(self, file: str, offset: float, track: float) -> tuple[Any, Any, Any]:
-        """The (x, left, right) of an OpenCRG file's tracks at ``offset -+ track/2``."""
+    def _crg_tracks(self, file: str, offset: float, track: float) -> tuple[Any, Any, Any, Any]:
+        """The (x, left, right) of an OpenCRG file's tracks at ``offset -+ track/2``, and
+        the ``outside`` its options ask for (None: no preference)."""
         if file not in self._profiles:
             path = os.path.join(self.base_dir, os.path.expanduser(file))
             try:
-                with open(path, "rb") as f:
-                    digest = hashlib.sha256(f.read()).hexdigest()
                 surface = read_crg(path)
+                # the study is the contents of every file read: a reference and its target
+                digest = hashlib.sha256()
+                for name in surface.files:
+                    with open(name, "rb") as f:
+                        digest.update(f.read())
             except OSError as e:
                 raise param_error(
                     "road.file",
@@ -483,7 +491,7 @@ class Study:
                 ) from None
             except ParameterError as e:
                 raise param_error("road.file", str(e), keyed=True) from None
-            self._profiles[file] = (surface, None, None, digest)
+            self._profiles[file] = (surface, None, None, digest.hexdigest())
         surface = self._profiles[file][0]
         try:
             left, right = surface.tracks(offset + track / 2, offset - track / 2)
@@ -493,7 +501,7 @@ class Study:
                 str(e),
                 keyed=True,
             ) from None
-        return surface.u - surface.u[0], left, right
+        return surface.u - surface.u[0], left, right, surface.outside
 
     # ----- planning -------------------------------------------------------------------------
     def group_key(self, p: int) -> tuple[Any, ...]:
@@ -502,7 +510,8 @@ class Study:
         road = self.objects[p][2]
         track = pt["track"] if pt["road_type"] == "iso8608" else None
         if pt["road_type"] == "profile":  # arrays: keyed by content, not by value
-            native = {"profile": self._profiles[pt["profile_file"]][3], "outside": road.outside}
+            native = {"profile": self._profiles[pt["profile_file"]][3], "outside": road.outside,
+                      "datum": road.datum}
             if _is_crg(pt["profile_file"]):  # the tracks depend on where the car drives
                 native.update(offset=pt["profile_offset"], track=pt["track"])
         elif pt["road_type"] == "iso8608":

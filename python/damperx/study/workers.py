@@ -29,6 +29,8 @@ def _build_road(d: dict[str, Any]) -> Any:
     kind = d.pop("type")
     if "class" in d:
         d["road_class"] = d.pop("class")
+    if kind == "profile":  # heights already referenced to their datum, taken bit for bit
+        return ProfileRoad._of_heights(**d)
     return _ROAD_CLASS[kind](**d)
 
 
@@ -37,7 +39,7 @@ def _road_task(road: Any) -> dict[str, Any]:
     so workers need no shared file system)."""
     if isinstance(road, ProfileRoad):
         return {"type": "profile", "x": road.x, "left": road.left, "right": road.right,
-                "outside": road.outside}  # fmt: skip
+                "outside": road.outside, "datum": road.datum}  # fmt: skip
     return _section_from_object("road", road)
 
 
