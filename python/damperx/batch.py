@@ -265,7 +265,9 @@ def batch(
         Initial state. ``"stationary"``: where the loop's linear part would be at t = 0 had it
         always driven this road (from the road's spectral lines and the exact resolvent; see
         the README), so random-road metrics are stationary from the start; on a sine road the
-        steady state. ``"rest"``: static equilibrium, the road faded in over the warm-up.
+        steady state. ``"rest"``: static equilibrium, a random road faded in over the warm-up
+        (on a :class:`~damperx.ProfileRoad`, the car's static equilibrium on the heights under
+        its wheels at t = 0).
         None (default): stationary on random roads where every mode of the loop decays, rest
         otherwise (so the paper's undamped car with ``Passive`` starts at rest). A start that
         leaves a transient the slowest mode cannot clear within the warm-up and window (rest,

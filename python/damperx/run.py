@@ -293,7 +293,9 @@ def simulate(
     reference : Reference, optional
         Heave/pitch/roll demand that LMFC follows (ignored by the PD and passive laws).
     initial_state : array_like, shape (14,), optional
-        Initial deviation from static equilibrium; zeros by default.
+        Initial deviation from static equilibrium on a road of height 0; by default zeros, and
+        on a :class:`~damperx.ProfileRoad` the car's static equilibrium on the heights under
+        its wheels at t = 0 (zeros with its default ``datum="start"``).
     actuator : Actuator, optional
         Force saturation, lag and rate limit; the paper's ideal actuator by default.
     sensor_noise : SensorNoise, optional
