@@ -1,5 +1,6 @@
 """Docs that run (issue 13): every Python block of the README and of every page under docs/,
-executed in order, one namespace per document, from a scratch folder (with the README's `damperx sweep --example > study.toml`
+executed in order, one namespace per document, from a scratch folder (with the README's
+`damperx sweep --example > study.toml`
 done first, as its console block says). Compared with: the README itself; a block that
 raises, or warns (warnings are errors here), fails this test.
 """
