@@ -6,7 +6,7 @@
 //! rows are gathered in road order, so the result is bit-identical for any thread count, lane
 //! width or chunking, and `replay(i)` reproduces row i exactly.
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
@@ -211,6 +211,34 @@ pub fn release_buffers() {
         .clear();
 }
 
+/// Calls that took a spare scratch instead of allocating one, and stationary starts that
+/// read a kept road's line inputs instead of computing them (see [`reuse_counts`]).
+static SCRATCH_HITS: AtomicU64 = AtomicU64::new(0);
+static INPUT_HITS: AtomicU64 = AtomicU64::new(0);
+
+/// How often what finished calls keep served a later request, counted since the process
+/// started. Results are the same bits either way, so only these counts show that a reuse
+/// happened (tests, diagnostics).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Reuse {
+    /// Scratches (FFT plan and buffers, profile and grid buffers) taken from the spare ones
+    /// finished calls left, instead of allocated.
+    pub scratches: u64,
+    /// Roads copied from the [`kept`] roads instead of generated ([`kept::hit_count`]).
+    pub roads: u64,
+    /// Stationary starts that read a kept road's [`LineInputs`] instead of computing them.
+    pub line_inputs: u64,
+}
+
+/// The [`Reuse`] counts now.
+pub fn reuse_counts() -> Reuse {
+    Reuse {
+        scratches: SCRATCH_HITS.load(Ordering::Relaxed),
+        roads: kept::hit_count(),
+        line_inputs: INPUT_HITS.load(Ordering::Relaxed),
+    }
+}
+
 /// A scratch that goes back to [`SPARE`] when dropped (if small enough to keep).
 struct Pooled(Option<Scratch>);
 
@@ -251,7 +279,15 @@ type InputsKey = (kept::RoadKey, u64);
 static KEPT_INPUTS: Mutex<Vec<(InputsKey, Arc<LineInputs>)>> = Mutex::new(Vec::new());
 
 fn kept_line_inputs(key: InputsKey, f: impl FnOnce() -> LineInputs) -> Arc<LineInputs> {
-    memo(&KEPT_INPUTS, kept::KEEP, key, || Arc::new(f()))
+    let mut computed = false;
+    let inputs = memo(&KEPT_INPUTS, kept::KEEP, key, || {
+        computed = true;
+        Arc::new(f())
+    });
+    if !computed {
+        INPUT_HITS.fetch_add(1, Ordering::Relaxed);
+    }
+    inputs
 }
 
 /// How many (car, controller, actuator[, dt]) set-ups are remembered ([`memo`]): the
@@ -847,6 +883,7 @@ impl Batch {
             spare.iter().rposition(matches).map(|i| spare.remove(i))
         };
         if let Some(s) = spare {
+            SCRATCH_HITS.fetch_add(1, Ordering::Relaxed);
             return Ok(Pooled(Some(s)));
         }
         Ok(Pooled(Some(Scratch {

@@ -25,8 +25,12 @@
 //!
 //! The engine integrates the loop with RK4 and drives it with the interpolated road, whose
 //! discrete steady state differs from this one by RK4's phase error (~(w h)^4 / 120 relative)
-//! and the interpolant's images: the start is stationary to that accuracy, far below the
-//! ensemble's Monte-Carlo error (tested against `random_response` in the Python suite).
+//! and the interpolant's images (each line's copies at `n + m / dx`, `m != 0`, of gain
+//! `sinc^2(n dx + m)`, which the sum leaves out: they would multiply its cost for a part of
+//! the state far below the ensemble's Monte-Carlo error). Tested road by road in
+//! `tests/stationary.rs`: the loop driven from rest along the road's own line sum from far
+//! back, integrated exactly, arrives at x = 0 in this state plus the images; ensemble means
+//! against `random_response` in the Python suite.
 //!
 //! Only the road-driven part is made stationary: sensor noise and demands start from rest.
 
@@ -644,8 +648,10 @@ mod tests {
 
     #[test]
     fn modal_sum_equals_direct_solves() {
-        // The modal resolvent against one complex LU solve per line (written independently in
-        // the test from the state-space matrices), on a whole ISO comb: 1e-9 relative.
+        // compares with: this module's direct path (one complex LU per line,
+        // `resolvent_direct`), on a whole ISO comb: 1e-9 relative. This is the modal path
+        // against the module's own fallback; the reference written independently from
+        // `state_space` (and the time-domain drive from far back) is tests/stationary.rs.
         for (car, ctrl) in [
             (damped(), Controller::Pd(Pd::new(20.0, 5.0).unwrap())),
             (

@@ -3,8 +3,11 @@
 //! The LTI matrices below are written in the test from MODEL.md's equations (PD eq. 20-22,
 //! LMFC eq. 26-27, skyhook `f_i = -c dzb_i`), not taken from the engine, and each run is
 //! compared with the built-in controller's run of the same car and road: traces to 1e-12
-//! relative. A mixed lane group (LTI and built-in lanes together) must give each lane the
-//! row it gets alone, and the linear analysis must carry the controller states.
+//! relative, batch metrics to 1e-12. The engine's own conversion (`Controller::to_lti`) must
+//! give those matrices, and its laws the built-in batch metrics too. A mixed lane group (LTI
+//! and built-in lanes together) must give each lane the row it gets alone, and the linear
+//! analysis must carry the controller states. (The kernel's cost of an LTI law is timed by
+//! the `eval_8_lanes` bench in `benches/engine.rs`.)
 
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::sync::Arc;
@@ -236,8 +239,103 @@ fn ill_conditioned(name: &str) -> bool {
     name.starts_with("power_mean") || name == "msdv"
 }
 
+/// `law` with its measurement columns spread over every measurement name, so two laws that
+/// name their signals differently (skyhook: three rates here, the engine's conversion the
+/// fourteen states it reads) compare entry by entry: (order, outputs, A, B, C, D) with B and
+/// D `order x 39` and `nu x 39` in [`Measurement::all`] order.
+fn spread(law: &Lti) -> (usize, &'static str, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    let all = damperx::controller::Measurement::all();
+    let (n, ny, nu) = (law.order, law.n_measurements(), law.outputs.len());
+    let col = |m| all.iter().position(|a| *a == m).unwrap();
+    let (mut b, mut d) = (vec![0.0; n * all.len()], vec![0.0; nu * all.len()]);
+    for (k, &m) in law.measurements.iter().enumerate() {
+        for r in 0..n {
+            b[r * all.len() + col(m)] = law.b[r * ny + k];
+        }
+        for r in 0..nu {
+            d[r * all.len() + col(m)] = law.d[r * ny + k];
+        }
+    }
+    (n, law.outputs.name(), law.a.clone(), b, law.c.clone(), d)
+}
+
+#[test]
+fn to_lti_is_the_model_md_law() {
+    // compares with: the matrices of PD, LMFC and skyhook written above from MODEL.md
+    // (pd_lti, lmfc_lti, skyhook_lti), entry by entry after aligning the measurements by
+    // name: 1e-14 of each matrix's largest entry (the same products in another order at
+    // most). State feedback's conversion is f = -K x over the fourteen states.
+    let car = damped();
+    let lmfc = Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap());
+    let cases = [
+        (
+            "pd",
+            Controller::Pd(Pd::new(20.0, 5.0).unwrap()),
+            pd_lti(&car, 20.0, 5.0),
+        ),
+        ("lmfc", lmfc, lmfc_lti(&car, 20.0, 5.0, -80.0, 80.0, -17.1)),
+        (
+            "skyhook",
+            Controller::Skyhook { c_sky: 2500.0 },
+            skyhook_lti(&car, 2500.0),
+        ),
+    ];
+    for (what, builtin, written) in cases {
+        let got = builtin.to_lti(&car).unwrap();
+        let (n, outputs, a, b, c, d) = spread(&got);
+        let (wn, woutputs, wa, wb, wc, wd) = spread(written.lti().unwrap());
+        assert_eq!((n, outputs), (wn, woutputs), "{what}: order and outputs");
+        for (m, g, w) in [
+            ("A", &a, &wa),
+            ("B", &b, &wb),
+            ("C", &c, &wc),
+            ("D", &d, &wd),
+        ] {
+            assert_eq!(g.len(), w.len(), "{what} {m}: shape");
+            if !w.is_empty() {
+                close(&format!("{what} {m}"), g, w, 1e-14);
+            }
+        }
+    }
+    // State feedback: D = -K over (body, rates, wheels), written here from MODEL.md's state.
+    let mut k = [[0.0; 14]; 4];
+    for (i, row) in k.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = (1 + i * 14 + j) as f64 * if j % 3 == 0 { -1.0 } else { 1.0 };
+        }
+    }
+    let sf = Controller::StateFeedback(damperx::controller::StateFeedback::new(k).unwrap());
+    let got = sf.to_lti(&car).unwrap();
+    let state = |j: usize| -> String {
+        // MODEL.md's state order: z dz theta dtheta phi dphi, then zu_i dzu_i per corner
+        let corners = ["fl", "fr", "rl", "rr"];
+        match j {
+            0..=5 => BODY[j].to_string(),
+            _ if j % 2 == 0 => format!("wheel_{}", corners[(j - 6) / 2]),
+            _ => format!("wheel_{}_rate", corners[(j - 7) / 2]),
+        }
+    };
+    assert_eq!((got.order, got.outputs.name()), (0, "forces"));
+    for j in 0..14 {
+        let m = damperx::controller::Measurement::from_name(&state(j)).unwrap();
+        let col = got.measurements.iter().position(|x| *x == m).unwrap();
+        for i in 0..4 {
+            assert_eq!(
+                got.d[i * 14 + col],
+                -k[i][j],
+                "state feedback D[{i}, {}]",
+                state(j)
+            );
+        }
+    }
+}
+
 #[test]
 fn batch_metrics_match_and_lanes_may_mix() {
+    // compares with: the built-in PD, LMFC and skyhook in batch, against each written as an
+    // LTI law twice, from MODEL.md (above) and by the engine's Controller::to_lti, on the same
+    // four class C roads, started at rest and automatically: every metric to 1e-12 relative
+    // (the ill-conditioned ones to 1e-9).
     let car = Vehicle::default();
     let lmfc = Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap());
     let as_lti = lmfc_lti(&car, 20.0, 5.0, -80.0, 80.0, -17.1);
@@ -246,26 +344,56 @@ fn batch_metrics_match_and_lanes_may_mix() {
             .unwrap()
     };
     let names = damperx::metrics::metric_names();
+    let converted = |c: &Controller| Controller::Lti(Arc::new(c.to_lti(&car).unwrap()));
+    let pd = Controller::Pd(Pd::new(20.0, 5.0).unwrap());
+    let sky = Controller::Skyhook { c_sky: 2500.0 };
+    let laws = [
+        (
+            "pd",
+            pd.clone(),
+            vec![pd_lti(&car, 20.0, 5.0), converted(&pd)],
+        ),
+        ("lmfc", lmfc.clone(), vec![as_lti.clone(), converted(&lmfc)]),
+        (
+            "skyhook",
+            sky.clone(),
+            vec![skyhook_lti(&car, 2500.0), converted(&sky)],
+        ),
+    ];
     for start in [Start::Rest, Start::Auto] {
-        let mut b = batch(vec![lmfc.clone()], 4);
-        b.start = start;
-        let want = run(&b);
-        b.controllers = vec![as_lti.clone()];
-        let got = run(&b);
-        for (g, w) in got.metrics.iter().zip(&want.metrics) {
-            for k in 0..names.len() {
-                let rel = if ill_conditioned(&names[k]) {
-                    1e-9
-                } else {
-                    1e-12
-                };
-                close_each(&names[k], &g[k..k + 1], &w[k..k + 1], rel);
+        let mut lmfc_rows = None;
+        for (what, builtin, ltis) in &laws {
+            let mut b = batch(vec![builtin.clone()], 4);
+            b.start = start;
+            let want = run(&b);
+            for (k, lti) in ltis.iter().enumerate() {
+                b.controllers = vec![lti.clone()];
+                let got = run(&b);
+                for (g, w) in got.metrics.iter().zip(&want.metrics) {
+                    for m in 0..names.len() {
+                        let rel = if ill_conditioned(&names[m]) {
+                            1e-9
+                        } else {
+                            1e-12
+                        };
+                        let tag = format!("{what} lti {k} {start:?}: {}", names[m]);
+                        close_each(&tag, &g[m..m + 1], &w[m..m + 1], rel);
+                    }
+                }
+                if *what == "lmfc" && k == 0 {
+                    lmfc_rows = Some((want.clone(), got));
+                }
             }
         }
+        let (want, got) = lmfc_rows.expect("the LMFC case ran");
         // A mixed group (lanes alternate LTI, built-in): every lane's row is bit-identical to
         // the one it gets in a group of its own kind (the LTI terms of a lane without a law
         // are exact zeros, and the LTI lane's padded matrices are its own).
-        b.controllers = vec![as_lti.clone(), lmfc.clone(), as_lti.clone(), lmfc.clone()];
+        let mut b = batch(
+            vec![as_lti.clone(), lmfc.clone(), as_lti.clone(), lmfc.clone()],
+            4,
+        );
+        b.start = start;
         let mixed = run(&b);
         for r in 0..4 {
             let alone = if r % 2 == 0 { &got } else { &want };
@@ -291,54 +419,4 @@ fn state_space_carries_the_controller_states() {
     close("A", &got.a, &want.a, 1e-12);
     close("B", &got.b, &want.b, 1e-12);
     close("C_force", &got.c_force, &want.c_force, 1e-12);
-}
-
-#[test]
-#[ignore = "timing; run with --ignored --nocapture in release"]
-fn time_kernel() {
-    use damperx::dynamics::{Coeffs, Inputs, N_STATE};
-    use damperx::lanes::{f64x8, Real};
-    let car = Vehicle::default();
-    let lmfc = Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap());
-    let n = 8;
-    let meas = names(&[
-        "heave",
-        "heave_rate",
-        "pitch",
-        "pitch_rate",
-        "roll",
-        "roll_rate",
-        "travel_fl",
-        "travel_fr",
-        "travel_rl",
-        "travel_rr",
-    ]);
-    let lti = Controller::Lti(Arc::new(
-        Lti::new(
-            mat(n, n, |i, j| if i == j { -30.0 } else { 0.1 }),
-            mat(n, 10, |_, _| 0.1),
-            mat(4, n, |_, _| 1.0),
-            mat(4, 10, |_, _| 1.0),
-            &meas,
-            "forces",
-        )
-        .unwrap(),
-    ));
-    for (what, c) in [("lmfc", &lmfc), ("lti8", &lti)] {
-        let p: Coeffs<f64x8> = Coeffs::from_lanes(|_| (&car, c));
-        let mut x = [f64x8::splat(0.001); N_STATE];
-        let w = Inputs::zero();
-        let (mut dx, mut f) = ([f64x8::splat(0.0); N_STATE], [f64x8::splat(0.0); 4]);
-        let t = std::time::Instant::now();
-        let reps = 2_000_000;
-        for k in 0..reps {
-            p.eval_into(&x, &w, &mut dx, &mut f);
-            x[k % 29] += dx[k % 29] * f64x8::splat(1e-9);
-        }
-        println!(
-            "{what}: {:.1} ns per 8-lane eval ({:e})",
-            t.elapsed().as_secs_f64() / reps as f64 * 1e9,
-            x[0].lane(0)
-        );
-    }
 }

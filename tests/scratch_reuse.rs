@@ -1,14 +1,18 @@
 //! Buffers kept between calls (issue 12): a finished batch hands its scratch (FFT, profile and
 //! grid buffers, the stationary model of its last car) to the next call on the same road
-//! model. This file is its own test binary, so no other test shares the spare scratches and
-//! each call below is sure to reuse the one the call before left.
+//! model, and small batches keep their roads and stationary-start inputs. This file is its own
+//! test binary, and its tests take turns (`SERIAL`), so no other test shares the spare
+//! scratches, the kept roads or the reuse counts: each call below is sure to reuse what the
+//! call before left, and the counts ([`reuse_counts`]) show that it did, which the bits alone
+//! cannot (a reuse that silently stopped would give the same bits).
 
 mod common;
 
 use std::sync::atomic::{AtomicBool, AtomicUsize};
+use std::sync::Mutex;
 
 use damperx::actuator::Actuator;
-use damperx::ensemble::{release_buffers, Batch};
+use damperx::ensemble::{release_buffers, reuse_counts, Batch, Reuse};
 use damperx::metrics::N_METRICS;
 use damperx::road::iso8608::RoadClass;
 use damperx::stationary::Start;
@@ -21,6 +25,21 @@ fn batch() -> Batch {
         // A road model no other call in this binary uses, so the first call's buffers are new.
         ..common::paper_lmfc(common::iso8608(RoadClass::D, 1234.5))
     }
+}
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+/// [`bits`] and what the call reused (the change of [`reuse_counts`]).
+fn bits_reusing(b: &Batch, threads: usize) -> (Vec<u64>, Reuse) {
+    let before = reuse_counts();
+    let out = bits(b, threads);
+    let after = reuse_counts();
+    let reused = Reuse {
+        scratches: after.scratches - before.scratches,
+        roads: after.roads - before.roads,
+        line_inputs: after.line_inputs - before.line_inputs,
+    };
+    (out, reused)
 }
 
 fn bits(b: &Batch, threads: usize) -> Vec<u64> {
@@ -37,35 +56,57 @@ fn bits(b: &Batch, threads: usize) -> Vec<u64> {
 
 #[test]
 fn a_reused_scratch_gives_the_bits_of_a_fresh_one() {
-    // Compared with calls that start from new buffers (`release_buffers` first). Each call in
-    // between leaves its scratch with something the next must not read: the stationary model
-    // of another loop of the same car and controller (an actuator lag adds its states), longer
-    // and wider profiles with other roads in them.
+    // Compared with calls that start from new buffers (`release_buffers` first: they reuse no
+    // scratch). Each later call reuses the scratch the one before left (one per call: each
+    // runs as one lane group on one thread), which left something it must not read: the
+    // stationary model of another loop of the same car and controller (an actuator lag adds
+    // its states), longer and wider profiles with other roads in them.
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let b = batch();
     let mut lagged = b.clone();
     lagged.hardware.actuator = Actuator::new(None, Some(5.0), None).unwrap();
+    let scratches = |(bits, reused): (Vec<u64>, Reuse)| (bits, reused.scratches);
     release_buffers();
-    let fresh = bits(&b, 1);
+    let (fresh, n) = scratches(bits_reusing(&b, 1));
+    assert_eq!(n, 0, "a call after release_buffers allocates its scratch");
     release_buffers();
-    let fresh_lagged = bits(&lagged, 1);
+    let (fresh_lagged, n) = scratches(bits_reusing(&lagged, 1));
+    assert_eq!(n, 0);
     assert!(fresh_lagged != fresh, "the lag changes the rows");
-    assert!(bits(&b, 1) == fresh, "after a call with an actuator lag");
-    assert!(bits(&lagged, 1) == fresh_lagged, "after a call without one");
+    assert_eq!(
+        scratches(bits_reusing(&b, 1)),
+        (fresh.clone(), 1),
+        "after a call with an actuator lag"
+    );
+    assert_eq!(
+        scratches(bits_reusing(&lagged, 1)),
+        (fresh_lagged, 1),
+        "after a call without one"
+    );
     let mut longer = b.clone();
     (longer.n_roads, longer.duration, longer.seed, longer.start) = (19, 2.0, 99, Start::Rest);
-    bits(&longer, 2);
-    assert!(bits(&b, 1) == fresh, "after a longer, wider call");
-    assert!(bits(&b, 2) == fresh, "on 2 threads");
+    let (_, n) = scratches(bits_reusing(&longer, 2));
+    assert!(n >= 1, "the wider call reuses the spare scratch too");
+    assert_eq!(
+        scratches(bits_reusing(&b, 1)),
+        (fresh.clone(), 1),
+        "after a longer, wider call"
+    );
+    let (on_two, n) = scratches(bits_reusing(&b, 2));
+    assert_eq!((on_two, n), (fresh, 1), "on 2 threads");
 }
 
 #[test]
 fn a_kept_road_gives_the_bits_of_a_generated_one() {
     // Compared with calls whose roads are generated (synthesised by FFT), not copied from the
     // roads earlier small calls kept (`damperx::road::iso8608::kept`), and whose stationary
-    // starts sum their lines' inputs afresh: `release_buffers` drops both first. In between,
-    // calls keep the same roads over longer stretches (a longer duration, a start from rest),
-    // so the later calls read slices of them, and the inputs of one car at one speed serve the
-    // same car at another speed, not a car of another wheelbase.
+    // starts sum their lines' inputs afresh: `release_buffers` drops both first, and those
+    // calls copy no road and read no kept inputs. In between, calls keep the same roads over
+    // longer stretches (a longer duration, a start from rest), so the later calls read slices
+    // of them (4 roads copied per call), and the inputs of one car at one speed serve the same
+    // car at another speed (4 reads), not a car of another wheelbase (whose rear axle starts
+    // behind the kept stretch: its roads are generated again, over the union, and kept).
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let short = Batch {
         seed: 11,
         n_roads: 4,
@@ -85,38 +126,63 @@ fn a_kept_road_gives_the_bits_of_a_generated_one() {
     }];
     let mut longer = short.clone();
     longer.duration = 3.0;
+    let kept = |r: Reuse| (r.roads, r.line_inputs);
     let generated: Vec<Vec<u64>> = [&short, &slower, &wide, &stretched]
         .iter()
         .map(|b| {
             release_buffers();
-            bits(b, 1)
+            let (bits, reused) = bits_reusing(b, 1);
+            assert_eq!(kept(reused), (0, 0), "a call after release_buffers");
+            bits
         })
         .collect();
     release_buffers();
-    // Asked for twice, the longer call's roads are kept.
-    bits(&longer, 1);
-    bits(&longer, 1);
-    assert!(
-        bits(&short, 1) == generated[0],
-        "a slice of the longer call's roads"
+    // Asked for twice, the longer call's roads are kept (generated both times).
+    assert_eq!(kept(bits_reusing(&longer, 1).1), (0, 0));
+    assert_eq!(kept(bits_reusing(&longer, 1).1), (0, 0));
+    let check = |b: &Batch, threads, want: &[u64], reused: (u64, u64), what: &str| {
+        let (got, r) = bits_reusing(b, threads);
+        assert!(got == want, "{what}: other bits");
+        assert_eq!(kept(r), reused, "{what}: (roads copied, inputs read)");
+    };
+    check(
+        &short,
+        1,
+        &generated[0],
+        (4, 4),
+        "a slice of the longer call's roads",
     );
-    assert!(
-        bits(&slower, 2) == generated[1],
-        "at another speed, on 2 threads"
+    check(
+        &slower,
+        2,
+        &generated[1],
+        (4, 4),
+        "at another speed, on 2 threads",
     );
-    assert!(
-        bits(&wide, 2) == generated[2],
-        "a call wider than the roads kept"
+    check(
+        &wide,
+        2,
+        &generated[2],
+        (4, 4),
+        "a call wider than the roads kept",
     );
-    assert!(
-        bits(&stretched, 1) == generated[3],
-        "a car of another wheelbase"
+    check(
+        &stretched,
+        1,
+        &generated[3],
+        (0, 0),
+        "a car of another wheelbase",
     );
-    assert!(bits(&short, 1) == generated[0], "the first car again");
+    check(&short, 1, &generated[0], (4, 4), "the first car again");
     longer.start = Start::Rest;
-    bits(&longer, 1);
-    assert!(
-        bits(&short, 1) == generated[0],
-        "after a start from rest (its roads fade in)"
+    // From rest: the kept roads, faded in, and no stationary start.
+    let (_, r) = bits_reusing(&longer, 1);
+    assert_eq!(kept(r), (4, 0), "a start from rest");
+    check(
+        &short,
+        1,
+        &generated[0],
+        (4, 4),
+        "after a start from rest (its roads fade in)",
     );
 }

@@ -425,22 +425,28 @@ def test_noise_linear_within_each_step(damped_car):
     assert worst(held) > 100 * err
 
 
-NOISE_RUN = dict(n_roads=48, seed=5, duration=8.0, warmup=2.0, progress=False, lanes=8)
+NOISE_RUN = dict(n_roads=48, duration=8.0, warmup=2.0, progress=False, lanes=8)
 
 
-def noise_only_metrics(car, ctrl, noise, dt):
-    b = damperx.batch(car, ctrl, damperx.FlatRoad(), dt=dt, sensor_noise=noise, **NOISE_RUN)
+def noise_only_metrics(car, ctrl, noise, dt, seed=5):
+    """Noise-driven metrics on a flat road: ``seed`` seeds the sensor noise (the road has no
+    randomness), so batches of different seeds are independent draws."""
+    b = damperx.batch(car, ctrl, damperx.FlatRoad(), dt=dt, sensor_noise=noise, seed=seed,
+                      **NOISE_RUN)  # fmt: skip
     return b.metrics
 
 
 def test_noise_driven_metrics_converge_in_dt(damped_car):
-    # The same stated noise at dt = 1 ms and 0.5 ms (independent draws): the ensemble means of
-    # noise-driven metrics agree within 3 standard errors. (Per-step white noise of a fixed
-    # std, the old model, changes them by sqrt(2) between these steps.)
+    """The same stated noise at dt = 1 ms and 0.5 ms, drawn independently (noise seeds 5 and
+    6): the ensemble means of noise-driven metrics agree within 3 standard errors of the
+    difference of two independent means, sqrt(s_a^2 + s_b^2) / sqrt(n). (With one seed the
+    two runs share their noise stream and correlate, rho ~0.3-0.5, so that error would be the
+    wrong one.) The comparison is sharp enough to see the sqrt(2) change that per-step white
+    noise of a fixed std, the old model, makes between these steps."""
     noise = damperx.SensorNoise(heave=1e-3, heave_rate=1e-2, pitch_rate=1e-2, roll=1e-3)
     ctrl = damperx.PD()
-    a = noise_only_metrics(damped_car, ctrl, noise, 1e-3)
-    b = noise_only_metrics(damped_car, ctrl, noise, 5e-4)
+    a = noise_only_metrics(damped_car, ctrl, noise, 1e-3, seed=5)
+    b = noise_only_metrics(damped_car, ctrl, noise, 5e-4, seed=6)
     for col in ("heave_rms", "pitch_rms", "roll_rms", "heave_accel_rms", "force_rms_fl",
                 "travel_rms_rr"):  # fmt: skip
         ma, mb = a[col].mean(), b[col].mean()

@@ -123,12 +123,68 @@ def test_units_of_known_quantities():
             u(bad)
 
 
+# The unit of each column, written here from the quantities' definitions, not read from
+# damperx: MODEL.md's state and parameters (z in m, theta and phi in rad; Table 1's kg, N/m,
+# kg m^2, m; dampers N s/m; forces N; road heights and lengths m, wavenumbers cycle/m, the
+# phase in degrees), its controller gains (kp in 1/s^2, kd, am, bm in 1/s, km dimensionless),
+# power = force x velocity in W, and ISO 2631-1: a_w and MTVV of an acceleration keep its
+# unit (m/s^2 translational, rad/s^2 rotational), VDV = (integral a^4 dt)^(1/4) is m/s^1.75,
+# MSDV = (integral a^2 dt)^(1/2) is m/s^1.5, crest factors, ratios, fractions, counts and the
+# comfort level (an index into Annex C) are dimensionless ("1"), labels have no unit ("").
+_SI_BASE = {
+    **{f"{q}_{s}": u for q, u in (("heave", "m"), ("pitch", "rad"), ("roll", "rad"),
+                                  ("heave_accel", "m/s^2"), ("pitch_accel", "rad/s^2"),
+                                  ("roll_accel", "rad/s^2"), ("travel", "m"),
+                                  ("tyre_load", "N"), ("force", "N"), ("power", "W"))
+       for s in ("rms", "peak", "mean")},  # fmt: skip
+    "seat_aw": "m/s^2", "seat_mtvv": "m/s^2", "seat_peak": "m/s^2", "vibration_total": "m/s^2",
+    "pitch_aw": "rad/s^2", "roll_aw": "rad/s^2", "seat_vdv": "m/s^1.75", "msdv": "m/s^1.5",
+    "seat_crest_factor": "1", "comfort_level": "1", "comfort": "",
+    "tyre_load_ratio": "1", "saturation_fraction": "1", "saturation_events": "1",
+    "saturation_longest": "s", "liftoff_fraction": "1", "liftoff_events": "1",
+    "bump_stop_fraction": "1", "diverged": "1", "divergence": "", "n_diverged": "1",
+    "n_roads": "1", "point": "1", "road": "1", "controller": "",
+    # parameters of a sweep's rows
+    "ms": "kg", "mu": "kg", "ksf": "N/m", "ksr": "N/m", "kt": "N/m", "ixx": "kg m^2",
+    "iyy": "kg m^2", "a": "m", "b": "m", "track": "m", "csf": "N s/m", "csr": "N s/m",
+    "ct": "N s/m", "c_sky": "N s/m", "kp": "1/s^2", "kd": "1/s", "am": "1/s", "bm": "1/s",
+    "km": "1", "amplitude": "m", "wavelength": "m", "phase_deg": "degree", "height": "m",
+    "ramp": "m", "top": "m", "start": "m", "length": "m", "track_width": "m",
+    "n_min": "cycle/m", "n_max": "cycle/m", "waviness": "1", "road_class": "",
+    "road_type": "", "coherence": "", "left": "1", "right": "1", "speed": "m/s",
+    "duration": "s", "dt": "s", "warmup": "s", "seat_x": "m", "seat_y": "m",
+    "saturation": "N", "bandwidth": "Hz", "noise_heave": "m",
+}  # fmt: skip
+
+
+def _si_unit(name: str) -> str:
+    """The unit of column ``name`` from the table above, after stripping a corner (``_fl``
+    ..) and then a summary statistic (``_mean``, ``_std``, ``_max``, ``_p95``: each in the
+    unit of its quantity)."""
+
+    def known(n: str) -> str | None:
+        if n in _SI_BASE:
+            return _SI_BASE[n]
+        for c in damperx.CORNERS:
+            if n.endswith(f"_{c}") and n[: -len(c) - 1] in _SI_BASE:
+                return _SI_BASE[n[: -len(c) - 1]]
+        return None
+
+    unit = known(name)
+    for suffix in ("_mean", "_std", "_max", "_p95"):
+        if unit is None and name.endswith(suffix):
+            unit = known(name[: -len(suffix)])
+    assert unit is not None, f"{name}: not in the test's table of units"
+    return unit
+
+
 def _assert_labelled(frame: pd.DataFrame, names) -> None:
+    # compares with: the table of units written above from MODEL.md and ISO 2631-1
     units = frame.attrs.get("units")
     assert units is not None
     for c in names:
         assert str(c) in units, f"{c} has no unit in attrs"
-        assert units[str(c)] == damperx.metric_unit(str(c)), c
+        assert units[str(c)] == _si_unit(str(c)), c
 
 
 def test_every_column_of_every_metrics_table_has_a_unit(tmp_path):
@@ -323,11 +379,28 @@ def test_a_generator_is_drawn_once_per_call_not_per_controller():
 
 
 def test_optimize_takes_rng_for_its_search():
-    # the same SeedSequence gives the same search; the roads are seed's in both
+    """compares with: the same search under the same SeedSequence (the same evaluations), under
+    another SeedSequence and under the default search seed (``de_seed`` 0, used when ``rng`` is
+    None): both of those must evaluate other designs, or ``rng`` would be ignored. The roads
+    are ``seed``'s in every call: the same design scores the same in all of them."""
     kw = dict(n_roads=2, duration=0.5, maxiter=4, method="differential_evolution", popsize=3)
     a = damperx.optimize(CAR, ROAD, "pd", rng=np.random.SeedSequence(1), **kw)
     b = damperx.optimize(CAR, ROAD, "pd", rng=np.random.SeedSequence(1), **kw)
+    other = damperx.optimize(CAR, ROAD, "pd", rng=np.random.SeedSequence(2), **kw)
+    default = damperx.optimize(CAR, ROAD, "pd", **kw)
     assert a.gains == b.gains and a.n_evaluations == b.n_evaluations
+    pd.testing.assert_frame_equal(a.history, b.history)
+
+    def tried(r):
+        return r.history[["kp", "kd"]].to_numpy()
+
+    for r in (other, default):
+        n = min(len(tried(a)), len(tried(r)))
+        assert not np.array_equal(tried(r)[:n], tried(a)[:n])
+    # the roads do not move with rng: a design's score is the plain evaluation's
+    design = dict(zip(("kp", "kd"), tried(other)[0]))
+    want = damperx.evaluate(CAR, damperx.PD(**design), ROAD, n_roads=2, duration=0.5)
+    assert other.history["objective"].iloc[0] == want["objective"]
 
 
 def test_run_dataframe_has_units():

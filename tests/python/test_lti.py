@@ -2,9 +2,10 @@
 
 What each test compares with is said in its docstring: the built-in controllers' own runs
 (with the LTI matrices written here from MODEL.md's control laws, not taken from the engine),
-the exact matrix exponential of a closed loop assembled here from MODEL.md's plant
-(conftest.open_loop) and a hand-written lag filter, and python-control's evaluation of the
-exported plant against damperx.linear.frequency_response.
+the engine's conversion of those laws (from_controller) against the same matrices, the exact
+matrix exponential of a closed loop assembled here from MODEL.md's plant (conftest.open_loop)
+and a hand-written lag filter, the exported plant's matrices against the plant written here
+from MODEL.md, and python-control's evaluation of it against damperx.linear.frequency_response.
 """
 
 from __future__ import annotations
@@ -122,6 +123,62 @@ def test_batch_metrics_and_compare_match():
         np.testing.assert_allclose(g, w, rtol=rel, atol=0, err_msg=c)
 
 
+def by_name(lti: damperx.LTIController) -> dict[str, np.ndarray]:
+    """The law's B and D columns keyed by measurement name, with A, C, the outputs."""
+    out = {"A": np.asarray(lti.A), "C": np.asarray(lti.C), "outputs": lti.outputs}
+    for k, m in enumerate(lti.measurements):
+        out[f"B:{m}"] = np.asarray(lti.B)[:, k]
+        out[f"D:{m}"] = np.asarray(lti.D)[:, k]
+    return out
+
+
+def same_law(got: damperx.LTIController, want: damperx.LTIController, rel: float) -> None:
+    """Equal matrices once the measurement columns are matched by name (a column one law lacks
+    must be zero in the other)."""
+    g, w = by_name(got), by_name(want)
+    assert g["outputs"] == w["outputs"]
+    for key in sorted((set(g) | set(w)) - {"outputs"}):
+        a, b = g.get(key), w.get(key)
+        if a is None or b is None:
+            present = a if b is None else b
+            assert np.all(present == 0), f"{key} is only in one law and not zero"
+            continue
+        assert a.shape == b.shape, key
+        scale = max(np.abs(b).max(initial=0.0), 1e-300)
+        assert np.abs(a - b).max(initial=0.0) <= rel * scale, key
+
+
+FROM_CONTROLLER = {
+    "pd": (lambda car: damperx.PD(), pd_lti),
+    "lmfc": (lambda car: damperx.LMFC(), lmfc_lti),
+    "skyhook": (lambda car: damperx.Skyhook(2500.0), lambda car: skyhook_lti(car, 2500.0)),
+}
+
+
+@pytest.mark.parametrize("kind", list(FROM_CONTROLLER))
+def test_from_controller_is_the_model_md_law(kind):
+    """LTIController.from_controller (the engine's Controller::to_lti) against the matrices
+    written above from MODEL.md (pd_lti, lmfc_lti, skyhook_lti), the measurements matched by
+    name: 1e-14 of each matrix. Then in batch, the converted law against the built-in one on
+    the same 4 class C roads from the stationary start: every metric to 1e-12 relative (the
+    signed mean powers and MSDV, ill-conditioned, to 1e-9)."""
+    car = damped()
+    make, written = FROM_CONTROLLER[kind]
+    builtin = make(car)
+    got = damperx.LTIController.from_controller(car, builtin)
+    same_law(got, written(car), 1e-14)
+    kw = dict(n_roads=4, seed=3, duration=2.0, progress=False)
+    road = damperx.ISO8608Road("C")
+    want = damperx.batch(car, builtin, road, **kw)
+    conv = damperx.batch(car, got, road, **kw)
+    assert want.meta["start"] == conv.meta["start"] == "stationary"
+    cols = [c for c in want.metrics.columns if want.metrics[c].dtype == np.float64]
+    for c in cols:
+        rel = 1e-9 if (c.startswith("power_mean") or c == "msdv") else 1e-12
+        np.testing.assert_allclose(conv.metrics[c].to_numpy(), want.metrics[c].to_numpy(),
+                                   rtol=rel, atol=0, err_msg=c)  # fmt: skip
+
+
 def lag_controller(car, a=3.0, b=2.0, c=-400.0):
     """Hand-solvable law: xc' = -a xc + b dz (a first-order lag on heave rate), u_heave = c xc
     (a heave force N, allocated by eq. 29)."""
@@ -162,9 +219,10 @@ def test_first_order_lag_matches_matrix_exponential():
 
 
 def test_linear_analysis_carries_controller_states():
-    """modes, random_response and the stationary start include the LTI states: LMFC-as-LTI
-    gives LMFC's eigenvalues (plant + reference model) and stationary RMS; the lag's own mode
-    is labelled "controller"."""
+    """modes and random_response include the LTI states: LMFC-as-LTI gives LMFC's eigenvalues
+    (plant + reference model) and stationary RMS; the lag's own mode is labelled "controller".
+    (The stationary start's controller states are checked road by road against the loop
+    driven from far back, with an LTI law and the rear preview, in tests/stationary.rs.)"""
     car = damped()
     ev_want = np.sort_complex(linear.eigenvalues(car, damperx.LMFC()))
     ev_got = np.sort_complex(linear.eigenvalues(car, lmfc_lti(car)))
@@ -177,10 +235,6 @@ def test_linear_analysis_carries_controller_states():
     assert "controller" in set(m["label"])
     ss = linear.state_space(car, lag_controller(car))
     assert ss["A"].shape == (15, 15)
-    # The stationary start of a batch with the lag: its rows are finite and it starts stationary.
-    b = damperx.batch(car, lag_controller(car), road, n_roads=2, duration=1.0, progress=False,
-                      start="stationary")  # fmt: skip
-    assert np.isfinite(b.metrics["seat_aw"]).all()
 
 
 @pytest.mark.parametrize(
@@ -271,6 +325,93 @@ def test_to_control_frequency_response_equals_damperx():
             got = np.asarray(h, dtype=complex)
             np.testing.assert_allclose(got, want[name].to_numpy(), rtol=1e-10,
                                        atol=1e-10 * np.abs(want[name]).max(), err_msg=name)  # fmt: skip
+
+
+def model_md_control_plant(car, ctrl, meas, seat):
+    """to_control's system written from MODEL.md: the closed loop of conftest.closed_loop with
+    the four extra corner forces u entering as the actuator forces do (conftest.open_loop's
+    Bf: the ideal actuator's force is the command plus u), inputs (u, zr, dzr). Outputs are
+    the measurements, then the metric signals, each written from its definition: body
+    motion, rates and accelerations (rows of the state equation); the seat's vertical
+    acceleration at (x ahead, y left), heave - x pitch + y roll accelerations; travel
+    zb_i - zu_i, zb_i = z + l_i theta + s_i phi, and its rate; the wheel states; tyre
+    deflection zr_i - zu_i; dynamic tyre load kt (zr_i - zu_i) + ct (dzr_i - dzu_i); the
+    actuator force f_i + u_i; the road under the front wheels and its rate."""
+    cl = conftest.closed_loop(car, ctrl)
+    _, _, Bf = conftest.open_loop(car)
+    lever, side, _, _ = conftest.geometry(car)
+    A = cl["A"]
+    n = A.shape[0]
+    Bu = np.zeros((n, 4))
+    Bu[:14] = Bf
+    B = np.hstack([Bu, cl["B"][:, :8]])
+    corner = {c: i for i, c in enumerate(damperx.CORNERS)}
+    body = {"heave": 0, "pitch": 2, "roll": 4}
+    sx, sy = seat
+
+    def state(k):
+        row = np.zeros(n + 12)
+        row[k] = 1.0
+        return row
+
+    def signal(name):
+        full = np.hstack([A, B])  # a row over (x, u, zr, dzr): the derivative
+        if name in body:
+            return state(body[name])
+        if name.endswith("_rate") and name[:-5] in body:
+            return state(body[name[:-5]] + 1)
+        if name.endswith("_accel") and name[:-6] in body:
+            return full[body[name[:-6]] + 1]
+        if name == "seat_accel":
+            return full[1] - sx * full[3] + sy * full[5]
+        for prefix, rate in (("travel_rate_", 1), ("travel_", 0)):
+            if name.startswith(prefix):
+                i = corner[name[len(prefix):]]
+                return (state(0 + rate) + lever[i] * state(2 + rate) + side[i] * state(4 + rate)
+                        - state(6 + 2 * i + rate))  # fmt: skip
+        if name.startswith("wheel_"):
+            c, _, rate = name[6:].partition("_")
+            return state(6 + 2 * corner[c] + (1 if rate else 0))
+        if name.startswith("tyre_deflection_"):
+            i = corner[name[16:]]
+            return state(n + 4 + i) - state(6 + 2 * i)
+        if name.startswith("tyre_load_"):
+            i = corner[name[10:]]
+            return car.kt * (state(n + 4 + i) - state(6 + 2 * i)) + car.ct * (
+                state(n + 8 + i) - state(7 + 2 * i))  # fmt: skip
+        if name.startswith("force_"):
+            i = corner[name[6:]]
+            return np.hstack([cl["C_force"][i], np.eye(4)[i], cl["D_force"][i, :8]])
+        if name.startswith("road_front_"):
+            s, _, rate = name[11:].partition("_")
+            return state(n + 4 + (4 if rate else 0) + ["left", "right"].index(s))
+        raise AssertionError(name)
+
+    names = list(meas) + [o for o in linear.OUTPUT_NAMES if o not in meas]
+    rows = np.array([signal(o) for o in names])
+    return A, B, rows[:, :n], rows[:, n:], names
+
+
+def test_to_control_matrices_are_the_model_md_plant():
+    """linear.to_control's A, B, C, D and labels against the plant written here from MODEL.md
+    (model_md_control_plant: conftest's closed loop plus the force input and each signal's
+    definition), for PD and LMFC on the damped car: 1e-12 of each matrix's largest entry."""
+    pytest.importorskip("control")
+    car = damped()
+    seat = (0.2, 0.37)
+    meas = ["heave", "pitch_rate", "roll_accel", "travel_rl", "travel_rate_fr", "wheel_fl",
+            "wheel_rr_rate", "tyre_deflection_fr", "road_front_left", "road_front_right_rate"]  # fmt: skip
+    for ctrl in (damperx.PD(), damperx.LMFC()):
+        sys = linear.to_control(car, ctrl, meas, seat=seat)
+        A, B, C, D, names = model_md_control_plant(car, ctrl, meas, seat)
+        assert list(sys.input_labels) == [f"force_{c}" for c in damperx.CORNERS] + [
+            f"{q}_{c}" for q in ("zr", "dzr") for c in damperx.CORNERS]  # fmt: skip
+        assert list(sys.output_labels) == names
+        for what, got, want in (("A", sys.A, A), ("B", sys.B, B), ("C", sys.C, C), ("D", sys.D, D)):
+            got = np.asarray(got)
+            assert got.shape == want.shape, what
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max(),
+                                       err_msg=f"{type(ctrl).__name__} {what}")  # fmt: skip
 
 
 def test_wheelbase_delay_pade():

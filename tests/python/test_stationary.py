@@ -4,7 +4,8 @@ What each test compares with:
 - ensemble means of squared metrics started stationary vs the exact spectral integrals of
   ``linear.random_response`` (an independent frequency-domain computation: adaptive-graded
   Gauss-Legendre over |H|^2 Gd, with the same grid factor), within 3 standard errors;
-- 10 s vs 40 s windows of the same roads (no drift), and a rest start that does drift;
+- 10 s vs 40 s windows of the same roads (no drift, by the paired difference's standard
+  error), and a rest start that does drift;
 - the Welch PSD (scipy.signal.welch) of the road heights the car drives vs the road PSD that
   ``random_response`` integrates;
 - replayed road heights at one x for several speeds, durations and wheelbases (the road is the
@@ -13,6 +14,8 @@ What each test compares with:
 """
 
 from __future__ import annotations
+
+import re
 
 import numpy as np
 import pytest
@@ -60,16 +63,22 @@ def test_stationary_batch_matches_exact_random_response(canonical, col):
 
 @pytest.mark.slow
 def test_metrics_do_not_drift_with_the_window(canonical):
-    # The same 500 roads over 10 s and 40 s: means of the squared metrics agree within 3
-    # combined standard errors. Started from rest, the 10 s window reads far below the exact
-    # value (the transient of the paper's nearly undamped warp mode), which this test can see.
+    """The same 500 roads over 10 s and 40 s (the 40 s window starts with the 10 s one): the
+    mean over roads of each squared metric's difference between the windows is zero within 3
+    standard errors of that paired difference, ``std(a_i - b_i) / sqrt(500)``. The two
+    windows of one road share their first 10 s and correlate (rho 0.98 for seat_aw, travel and
+    tyre load, 0.48 for heave acceleration), so the error of two independent means would be
+    up to 8 times too wide (3 of it ~24 paired standard errors). Started from rest, the 10 s
+    window reads far below the exact value of random_response (the transient of the paper's
+    nearly undamped warp mode), which this test can see."""
     car, ctrl, road, b10, th = canonical
     b40 = damperx.batch(car, ctrl, road, n_roads=500, seed=11, duration=40.0, progress=False)
     for col in COLUMNS:
         a = b10.metrics[col].to_numpy()[:500] ** 2
         b = b40.metrics[col].to_numpy() ** 2
-        se = np.hypot(a.std(ddof=1), b.std(ddof=1)) / np.sqrt(500)
-        assert abs(a.mean() - b.mean()) < 3 * se, col
+        d = a - b
+        se = d.std(ddof=1) / np.sqrt(d.size)
+        assert abs(d.mean()) < 3 * se, f"{col}: z = {d.mean() / se:.2f}"
     with pytest.warns(damperx.NonStationaryWarning, match="starts at rest"):
         rest = damperx.batch(car, ctrl, road, n_roads=200, seed=11, duration=10.0,
                              start="rest", progress=False)  # fmt: skip
@@ -173,13 +182,22 @@ def test_start_is_refused_where_there_is_no_stationary_state():
 
 
 def test_warnings_name_the_slow_mode_and_the_road_extent():
+    """What the warnings say, against MODEL.md's passive paper car (no damper, an undamped
+    tyre: every mode on the imaginary axis, so it starts at rest and its time constant is
+    infinite, or ~1e15 s from the eigenvalues' rounding), the saturating LMFC run (its warp
+    mode) and a run longer than the road."""
     road = damperx.ISO8608Road("C")
     # the default start of an undamped car is rest: its statistics are a start-up transient
     with pytest.warns(damperx.NonStationaryWarning, match=r"time constant") as w:
         b = damperx.batch(damperx.Vehicle(), damperx.Passive(), road, n_roads=2, duration=1.0,
                           progress=False)  # fmt: skip
     assert b.meta["start"] == "rest"
-    assert "inf s" in str(w[0].message) or "time constant" in str(w[0].message)
+    msg = str(w[0].message)
+    assert "it starts at rest" in msg, msg
+    tau = re.search(r"decays with time constant (\S+) s", msg)
+    assert tau is not None and float(tau.group(1)) > 1e6, msg
+    # an undamped mode's transient never decays: all of the window may be transient
+    assert "up to 100 % of the mean squares over the 1 s window after the 1 s warm-up" in msg
     # saturation makes the loop non-linear: the paper's slow warp mode (~111 s) is named
     with pytest.warns(damperx.NonStationaryWarning, match=r"not linear.*wheel hop \(warp\)"):
         damperx.batch(damperx.Vehicle(), damperx.LMFC(**LMFC), road, n_roads=2, duration=1.0,

@@ -17,6 +17,7 @@
 //! - At most [`KEEP`] roads of at most [`KEEP_BYTES`] each are kept (32 MB), most recently
 //!   used first; [`forget`] drops them.
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use super::generator::{Iso8608Generator, RandomRoad, RoadLines};
@@ -77,6 +78,14 @@ pub fn kept_count() -> usize {
     KEPT.lock().unwrap_or_else(|e| e.into_inner()).len()
 }
 
+static HITS: AtomicU64 = AtomicU64::new(0);
+
+/// Requests [`generate_into`] answered by copying a kept road, since the process started (so a
+/// test can tell that roads were reused, which their bits alone cannot show).
+pub fn hit_count() -> u64 {
+    HITS.load(Ordering::Relaxed)
+}
+
 /// Roads asked for once, most recent first: a road is kept on its second request, so a
 /// loop of batches that never drives a road twice (a sweep without common random numbers)
 /// copies and allocates nothing.
@@ -107,6 +116,7 @@ pub fn generate_into(
     if let Some(k) = &found {
         if k.j.0 <= j.0 && j.1 <= k.j.1 {
             k.copy_into(j, gen.dx(), lines, out);
+            HITS.fetch_add(1, Ordering::Relaxed);
             return Ok(true);
         }
     }
