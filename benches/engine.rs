@@ -11,7 +11,7 @@ use std::sync::Arc;
 use damperx::controller::lti::{Lti, Matrix};
 use damperx::dynamics::{Coeffs, Inputs, N_STATE};
 use damperx::integrator::rk4_step;
-use damperx::lanes::{f64x8, Real};
+use damperx::lanes::f64x8;
 use damperx::{simulate, AnyRoad, Controller, Lmfc, SineRoad, Timing, Vehicle};
 
 fn bench_step(c: &mut Criterion) {

@@ -239,11 +239,20 @@ fn ill_conditioned(name: &str) -> bool {
     name.starts_with("power_mean") || name == "msdv"
 }
 
-/// `law` with its measurement columns spread over every measurement name, so two laws that
-/// name their signals differently (skyhook: three rates here, the engine's conversion the
-/// fourteen states it reads) compare entry by entry: (order, outputs, A, B, C, D) with B and
-/// D `order x 39` and `nu x 39` in [`Measurement::all`] order.
-fn spread(law: &Lti) -> (usize, &'static str, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+/// A law's matrices with the measurement columns spread over every measurement name, so two
+/// laws that name their signals differently (skyhook: three rates here, the engine's
+/// conversion the fourteen states it reads) compare entry by entry: B and D are
+/// `order x 39` and `nu x 39` in [`Measurement::all`] order.
+struct Spread {
+    order: usize,
+    outputs: &'static str,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    d: Vec<f64>,
+}
+
+fn spread(law: &Lti) -> Spread {
     let all = damperx::controller::Measurement::all();
     let (n, ny, nu) = (law.order, law.n_measurements(), law.outputs.len());
     let col = |m| all.iter().position(|a| *a == m).unwrap();
@@ -256,7 +265,14 @@ fn spread(law: &Lti) -> (usize, &'static str, Vec<f64>, Vec<f64>, Vec<f64>, Vec<
             d[r * all.len() + col(m)] = law.d[r * ny + k];
         }
     }
-    (n, law.outputs.name(), law.a.clone(), b, law.c.clone(), d)
+    Spread {
+        order: n,
+        outputs: law.outputs.name(),
+        a: law.a.clone(),
+        b,
+        c: law.c.clone(),
+        d,
+    }
 }
 
 #[test]
@@ -281,15 +297,18 @@ fn to_lti_is_the_model_md_law() {
         ),
     ];
     for (what, builtin, written) in cases {
-        let got = builtin.to_lti(&car).unwrap();
-        let (n, outputs, a, b, c, d) = spread(&got);
-        let (wn, woutputs, wa, wb, wc, wd) = spread(written.lti().unwrap());
-        assert_eq!((n, outputs), (wn, woutputs), "{what}: order and outputs");
+        let g = spread(&builtin.to_lti(&car).unwrap());
+        let w = spread(written.lti().unwrap());
+        assert_eq!(
+            (g.order, g.outputs),
+            (w.order, w.outputs),
+            "{what}: order, outputs"
+        );
         for (m, g, w) in [
-            ("A", &a, &wa),
-            ("B", &b, &wb),
-            ("C", &c, &wc),
-            ("D", &d, &wd),
+            ("A", &g.a, &w.a),
+            ("B", &g.b, &w.b),
+            ("C", &g.c, &w.c),
+            ("D", &g.d, &w.d),
         ] {
             assert_eq!(g.len(), w.len(), "{what} {m}: shape");
             if !w.is_empty() {
@@ -311,18 +330,18 @@ fn to_lti_is_the_model_md_law() {
         let corners = ["fl", "fr", "rl", "rr"];
         match j {
             0..=5 => BODY[j].to_string(),
-            _ if j % 2 == 0 => format!("wheel_{}", corners[(j - 6) / 2]),
+            _ if j.is_multiple_of(2) => format!("wheel_{}", corners[(j - 6) / 2]),
             _ => format!("wheel_{}_rate", corners[(j - 7) / 2]),
         }
     };
     assert_eq!((got.order, got.outputs.name()), (0, "forces"));
-    for j in 0..14 {
-        let m = damperx::controller::Measurement::from_name(&state(j)).unwrap();
-        let col = got.measurements.iter().position(|x| *x == m).unwrap();
-        for i in 0..4 {
+    for (i, row) in k.iter().enumerate() {
+        for (j, kij) in row.iter().enumerate() {
+            let m = damperx::controller::Measurement::from_name(&state(j)).unwrap();
+            let col = got.measurements.iter().position(|x| *x == m).unwrap();
             assert_eq!(
                 got.d[i * 14 + col],
-                -k[i][j],
+                -kij,
                 "state feedback D[{i}, {}]",
                 state(j)
             );

@@ -232,7 +232,7 @@ impl Drive {
     }
 
     /// The state at x = 0, driven from rest with the front axle at grid point `-cells`.
-    fn from_rest(&self, road: &TestRoad, cells: i64) -> DVector<f64> {
+    fn driven_from_rest(&self, road: &TestRoad, cells: i64) -> DVector<f64> {
         let mut x = DVector::zeros(self.n);
         let u = self.phi / self.dx;
         for j in -cells..0 {
@@ -463,7 +463,7 @@ fn compare(case: &Case) -> Vec<[f64; N_STATE]> {
             let fundamental = lu_sum(&ss, &road.lines, dx, case.speed, wheelbase);
             Compared {
                 engine: resp.state_for_lines(&road.lines, Some(dx), case.speed, wheelbase),
-                time_domain: to_engine(&idx, &drive.from_rest(&road, cells)),
+                time_domain: to_engine(&idx, &drive.driven_from_rest(&road, cells)),
                 fundamental: to_engine(&idx, &fundamental),
                 images: to_engine(
                     &idx,
