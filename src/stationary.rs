@@ -759,8 +759,8 @@ mod tests {
 
     #[test]
     fn modal_sum_equals_direct_solves() {
-        // compares with: this module's direct path (one complex LU per line,
-        // `resolvent_direct`), on a whole ISO comb: 1e-9 relative. This is the modal path
+        // compares with: this module's direct path (one Hessenberg solve per line, itself
+        // tested against an LU per line below), on a whole ISO comb: 1e-9 relative. This is the modal path
         // against the module's own fallback; the reference written independently from
         // `state_space` (and the time-domain drive from far back) is tests/stationary.rs.
         for (car, ctrl) in [
