@@ -104,8 +104,8 @@ __all__ = [
 ]
 from . import study
 from .study import (
-    OptimizeResult, Study, StoreIncompleteError, StoreMismatchError, SweepResult, evaluate, load,
-    optimize, pareto, read_study, sweep,
+    OptimizeResult, Study, StoreIncompleteError, StoreMismatchError, SweepInterrupted,
+    SweepResult, evaluate, load, optimize, pareto, read_study, sweep,
 )  # fmt: skip
 
 __all__ += [
@@ -113,6 +113,7 @@ __all__ += [
     "sweep",
     "Study",
     "SweepResult",
+    "SweepInterrupted",
     "read_study",
     "load",
     "StoreMismatchError",

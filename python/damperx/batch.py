@@ -296,22 +296,26 @@ def batch(
     cars = car if isinstance(car, Sequence) else [car]
     linear = np.broadcast_to([c.tyre == "linear" for c in cars], (result.n_roads,))
     first = int(result._spec["first_road"])
-    warn_if_tyre_pulls(result.column, linear, lambda i: f"road {first + i}", stacklevel=2)
+    warn_if_tyre_pulls(result.column, linear, lambda i: f"road {first + i}", stacklevel=2,
+                       car=lambda i: cars[i if len(cars) > 1 else 0])  # fmt: skip
     return result
 
 
 def warn_if_tyre_pulls(
-    column: Callable[[str], Any], linear: Any, name: Callable[[int], str], stacklevel: int
+    column: Callable[[str], Any], linear: Any, name: Callable[[int], str], stacklevel: int,
+    car: Callable[[int], Vehicle] | None = None, study: bool = False,
 ) -> None:
     """Warn (``ModelValidityWarning``) if a row run on a linear tyre (``linear``, one bool per
     row) has a positive ``liftoff_fraction_*``. ``column(metric)`` gives a metric's value per
-    row; ``name(i)`` names row i in the message, called for the one row named (a million-road
-    batch builds no million labels)."""
+    row; ``name(i)`` names row i in the message and ``car(i)`` gives its Vehicle (for the
+    remedies that apply to it), each called for the one row named (a million-road batch
+    builds no million labels); ``study`` words the remedies as a study's keys."""
     linear = np.asarray(linear, dtype=bool)
     if linear.any():
         rows = np.flatnonzero(linear)
         frac = np.stack([column(f"liftoff_fraction_{c}") for c in CORNERS], axis=1)[rows]
-        _warn_liftoff(frac, _Named(rows, name), stacklevel + 1)
+        which = None if car is None else (lambda i: car(int(rows[i])))
+        _warn_liftoff(frac, _Named(rows, name), stacklevel + 1, car=which, study=study)
 
 
 class _Named:
@@ -345,15 +349,17 @@ def _run_batch(
     sensor_noise: Any = None,
     start: Any = None,
     stacklevel: int = 4,
+    warn: bool = True,
 ) -> Batch:
     """:func:`batch` (same arguments and defaults) without its validity warning, for callers
     that report it once for many batches (a sweep's workers, which run in threads) or run a
-    check, not a result (a sweep's up-front probes)."""
+    check, not a result (a sweep's up-front probes); ``warn=False`` also silences the notes
+    given before the run (stationarity, road extent), which a sweep gives once itself."""
     if threads is not None:
         threads = _int("threads", threads, 1)
     spec, cars, ctrls, speeds, warmup = batch_spec(
         car, controller, road, n_roads, seed, speed, duration, dt, record, decimate, warmup,
-        seat, lanes, first_road, actuator, sensor_noise, None, start, stacklevel,
+        seat, lanes, first_road, actuator, sensor_noise, None, start, stacklevel, warn,
     )  # fmt: skip
     n_roads, seed = spec["n_roads"], spec["seed"]
     bar = None

@@ -2,24 +2,53 @@
 parameter study into a resumable store) and ``optimize`` (controller gains).
 
 Errors are one line on stderr, ``damperx COMMAND: error: ...``, exit status 2, whatever
-raised them (``DAMPERX_TRACEBACK=1`` shows the traceback instead); Ctrl-C exits with 130.
+raised them (``DAMPERX_TRACEBACK=1`` shows the traceback instead); warnings are one line each,
+``damperx COMMAND: warning: ...`` (no source location: the command is where they arose).
+Ctrl-C exits with 130; an interrupted sweep says how many chunks its store holds and how to
+resume.
+
+``--workers N`` runs chunks in N local processes started by ``forkserver`` where the platform
+has it (else ``spawn``): each worker is a fresh interpreter, so nothing of the parent's
+threads or locks is carried into it, and Ctrl-C reaches the parent alone (the workers finish
+their chunk and exit).
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
+import shlex
+import signal
 import sys
 import tomllib
+import warnings
 from concurrent.futures import ProcessPoolExecutor
+from typing import Any
 
 from ._native import __version__
 from .controllers import LMFC, PD
 from .errors import DamperxError, param_error, require
 from .reproduce import reproduce
 from .study import (
-    EXAMPLE_STUDY, TABLE2, Study, config_help, evaluate, optimize, pareto, sweep,
+    EXAMPLE_STUDY, TABLE2, Study, SweepInterrupted, config_help, evaluate, optimize, pareto,
+    sweep,
 )  # fmt: skip
+
+#: Start method of the --workers processes, best first.
+_START_METHODS = ("forkserver", "spawn")
+
+
+def _quiet_worker() -> None:
+    """A worker ignores Ctrl-C: the parent stops the sweep and the worker its chunk."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _worker_pool(n: int) -> ProcessPoolExecutor:
+    """``n`` local worker processes (see the module docs)."""
+    method = next(m for m in _START_METHODS if m in multiprocessing.get_all_start_methods())
+    return ProcessPoolExecutor(n, mp_context=multiprocessing.get_context(method),
+                               initializer=_quiet_worker)  # fmt: skip
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -51,22 +80,33 @@ def _sweep(args: argparse.Namespace) -> int:
         Client = require("dask.distributed", "dask", "damperx sweep --scheduler").Client
         client = Client(args.scheduler)
         executor = client.get_executor()
-    elif args.workers:
-        executor = ProcessPoolExecutor(args.workers)
+    elif args.workers is not None:
+        executor = _worker_pool(args.workers)
     try:
         res = sweep(study, store=args.store, executor=executor, progress=not args.no_progress)
     finally:
         if client is not None:
             client.close()
         elif executor is not None:
-            executor.shutdown()
+            executor.shutdown(cancel_futures=True)
     print(
         f"{study.n_points} points x {study.n_roads} roads in {res.store}: computed "
-        f"{res.computed} of {res.n_chunks} chunks ({res.n_chunks - res.computed} were stored)"
+        f"{res.computed} of {res.n_chunks} chunks ({res.n_chunks - res.computed} were stored), "
+        f"{res.computed_runs} of {res.n_runs} runs"
     )
+    if res.n_refused:
+        first = min(study.refused)
+        print(f"{res.n_refused} of {study.n_points} points refused by the engine (not run; "
+              f"the summary's refused column says why), e.g. point {first}: "
+              f"{study.refused[first]}")  # fmt: skip
     varying = [c for c in study.parameter_columns if res.summary[c].nunique(dropna=False) > 1]
     cols = ["point", *varying, "seat_aw_mean", "force_peak_max", "travel_peak_max"]
-    print(res.summary[cols].head(args.show).to_string(index=False))
+    if res.n_refused:
+        cols.append("refused")
+    table = res.summary[cols].head(args.show)
+    if res.n_refused:  # the reason in full is above and in the store; here a marker
+        table = table.assign(refused=table["refused"].str.split(" ").str[0])
+    print(table.to_string(index=False))
     return 0
 
 
@@ -140,7 +180,8 @@ def _parser() -> argparse.ArgumentParser:
     sw = sub.add_parser(
         "sweep", help="a parameter study into a resumable Parquet store",
         description="Run a parameter study (every point of the product of its axes over "
-                    "n_roads roads) into a store folder; re-run to resume.",
+                    "n_roads roads) into a store folder; re-run to resume, or re-run a grown "
+                    "study (more axis values, points or roads) to compute only what is new.",
         epilog=config_help(), formatter_class=argparse.RawDescriptionHelpFormatter,
     )  # fmt: skip
     sw.add_argument("config", nargs="?", help="study TOML (sections below)")
@@ -148,7 +189,9 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--example", action="store_true", help="print a commented example study")
     sw.add_argument("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786 "
                                         "(needs pip install 'damperx[dask]')")  # fmt: skip
-    sw.add_argument("--workers", type=int, help="local worker processes (default in-process)")
+    sw.add_argument("--workers", type=_positive, metavar="N",
+                    help="N local worker processes (forkserver or spawn started; default "
+                         "in-process)")  # fmt: skip
     sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     sw.add_argument("--show", type=int, default=20, help="summary rows to print")
     sw.set_defaults(func=_sweep)
@@ -156,6 +199,16 @@ def _parser() -> argparse.ArgumentParser:
     op.add_argument("config", help="scenario TOML plus an [optimize] section")
     op.set_defaults(func=_optimize)
     return parser
+
+
+def _positive(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: expected an integer >= 1")
+    return n
 
 
 def _one_line(e: BaseException) -> str:
@@ -170,8 +223,23 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
+    argv = sys.argv[1:] if argv is None else argv
+    shown = warnings.showwarning
+
+    def show(message: Any, category: Any, filename: str, lineno: int, file: Any = None,
+             line: Any = None) -> None:  # fmt: skip
+        # the command is where a warning arose: no file and line of damperx's source
+        text = " ".join(str(message).split())
+        print(f"damperx {args.command}: warning: {category.__name__}: {text}",
+              file=sys.stderr if file is None else file)  # fmt: skip
+
+    warnings.showwarning = show
     try:
         return int(args.func(args))
+    except SweepInterrupted as e:
+        again = f" (damperx {shlex.join(argv)})" if e.store is not None else ""
+        print(f"damperx {args.command}: {e}{again}", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
         print(f"damperx {args.command}: interrupted", file=sys.stderr)
         return 130
@@ -180,6 +248,8 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"damperx {args.command}: error: {_one_line(e)}", file=sys.stderr)
         return 2
+    finally:
+        warnings.showwarning = shown
 
 
 if __name__ == "__main__":

@@ -221,11 +221,15 @@ class Run:
         )
 
 
-def _warn_liftoff(fraction: Any, where: Any, stacklevel: int) -> None:
+def _warn_liftoff(fraction: Any, where: Any, stacklevel: int, car: Any = None,
+                  study: bool = False) -> None:  # fmt: skip
     """Warn (:class:`ModelValidityWarning`) if a linear tyre pulled.
 
     ``fraction`` is ``(n, 4)``, the share of time each corner's total tyre force was <= 0, of
     runs on a linear tyre; ``where`` names each run (``"road 3"``), or is None for one run.
+    ``car`` is the Vehicle of the run, or a callable giving that of run i: passive dampers
+    are advised only where the worst run's car lacks them. ``study`` words the remedies as a
+    study's keys (``[vehicle] tyre``) instead of ``Vehicle(...)`` arguments.
     """
     frac = np.asarray(fraction, dtype=float).reshape(-1, 4)
     if frac.size == 0 or not np.any(frac > 0):  # NaN (diverged) rows compare False
@@ -238,10 +242,17 @@ def _warn_liftoff(fraction: Any, where: Any, stacklevel: int) -> None:
     else:
         n = int(np.count_nonzero(np.any(pulled > 0, axis=1)))
         at = f"{worst} on {where[row]} (the worst of {n} run(s) where it pulls)"
+    vehicle = car(int(row)) if callable(car) else car
+    missing = [k for k in ("csf", "csr", "ct") if vehicle is not None and getattr(vehicle, k) == 0]
+    if study:
+        remedy = 'let the wheel leave the road with tyre = "unilateral" in [vehicle]'
+    else:
+        remedy = 'let the wheel leave the road with Vehicle(..., tyre="unilateral")'
+    if missing:
+        remedy += f", or keep it down with passive dampers ({', '.join(missing)}, now 0)"
     warnings.warn(
         f"the linear tyre pulls the wheel onto the road, outside the model's validity: {at}; "
-        'let the wheel leave the road with Vehicle(..., tyre="unilateral"), or keep it down '
-        "with passive dampers (csf, csr, ct)",
+        f"{remedy}",
         ModelValidityWarning,
         stacklevel=stacklevel + 1,
     )
@@ -343,7 +354,7 @@ def simulate(
                                initial_state, actuator, sensor_noise, noise_seed, seed,
                                road_index, start)  # fmt: skip
         if vehicle.tyre == "linear":
-            _warn_liftoff(_run_liftoff(run), None, stacklevel=2)
+            _warn_liftoff(_run_liftoff(run), None, stacklevel=2, car=vehicle)
         return run
     if start not in (None, "stationary", "rest"):
         raise param_error(
@@ -390,7 +401,7 @@ def simulate(
     }
     run = Run(data, meta)
     if vehicle.tyre == "linear":
-        _warn_liftoff(_run_liftoff(run), None, stacklevel=2)
+        _warn_liftoff(_run_liftoff(run), None, stacklevel=2, car=vehicle)
     return run
 
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _native
 from .controllers import LMFC, PD, LTIController, Passive, Skyhook, StateFeedback
-from .errors import NonStationaryWarning, check_real, param_error
+from .errors import NonStationaryWarning, ParameterError, check_real, param_error
 from .facts import DEFAULT_SEAT, RECORDABLE
 from .actuator import Actuator, SensorNoise
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, RoadExtentWarning, SineRoad
@@ -22,7 +22,8 @@ from .seeding import master_seed
 from .units import current_name
 from .vehicle import Vehicle
 
-__all__ = ["DEFAULT_SEAT", "RECORDABLE", "hardware_spec", "batch_spec", "divergence_text"]
+__all__ = ["DEFAULT_SEAT", "RECORDABLE", "hardware_spec", "batch_spec", "divergence_text",
+           "nonstationary_text", "dt_error"]  # fmt: skip
 
 
 _CONTROLLERS = (Passive, PD, LMFC, Skyhook, StateFeedback, LTIController)
@@ -92,11 +93,14 @@ def batch_spec(
     noise_seed: Any = None,
     start: Any = None,
     stacklevel: int = 3,
+    warn: bool = True,
 ) -> tuple[dict[str, Any], list[Any], list[Any], list[float], float]:
     """The checked native spec of a batch (shared by :func:`batch` and random-road
-    :func:`damperx.simulate`), with the per-road cars, controllers, speeds and the warm-up.
+    :func:`damperx.simulate`), with the per-road cars, controllers, speeds and the warm-up;
+    ``spec["notes"]`` holds what the engine notes before running it (``_native.check_batch``).
     Warns (at ``stacklevel`` of the caller's caller) when the statistics may not be stationary
-    or a run drives past its random road's length."""
+    or a run drives past its road's length, unless ``warn`` is False (a sweep's workers: the
+    sweep warns once for all, naming the point)."""
     n_roads = _int("n_roads", n_roads, 1)
     seed = master_seed(seed)
     first_road = _int("first_road", first_road, 0)
@@ -118,7 +122,7 @@ def batch_spec(
     if warmup is None:
         warmup = 1.0 if isinstance(road, ISO8608Road) else 0.0
     warmup = check_real("warmup", warmup)
-    if isinstance(road, ProfileRoad):
+    if isinstance(road, ProfileRoad) and (warn or road.outside == "error"):
         road._check_extent(max(speeds) * (warmup + duration), stacklevel=5)
     if isinstance(road, ISO8608Road):
         if road.coherence == "isotropic" and road.track_width is None:
@@ -163,19 +167,23 @@ def batch_spec(
         "decimate": decimate,
         "lanes": lanes,
     }
-    notes = _native.check_batch(spec)
+    try:
+        notes = _native.check_batch(spec)
+    except ParameterError as e:
+        if e.parameter == "fs":  # the comfort filters' rate is 1/dt: the user gave dt
+            raise dt_error(dt, e) from None
+        raise
     spec["resolved_start"] = notes["start"]  # "rest", "stationary" or "mixed" (a sweep)
+    spec["notes"] = notes
+    if not warn:
+        return spec, cars, ctrls, speeds, warmup
     ns = notes["nonstationary"]
     if ns is not None:
-        mode = f"{ns['frequency']:.3g} Hz" if ns["frequency"] > 0 else "non-oscillatory"
+        # a stationary start applies only to a run forced to rest whose loop allows one
+        stationary_ok = start == "rest" and (
+            _native.check_batch({**spec, "start": "auto"})["start"] != "rest")  # fmt: skip
         warnings.warn(
-            f"the statistics may not be stationary: {ns['reason']}, and the slowest "
-            f"closed-loop mode, {ns['mode']} (eigenvalue {ns['re']:.3g} {ns['im']:+.3g}j "
-            f"rad/s, {mode}), "
-            f"decays with time constant {ns['time_constant']:.3g} s, so up to "
-            f"{100 * ns['share']:.0f} % of the mean squares over the {duration:g} s window "
-            f"after the {warmup:g} s warm-up may be start-up transient; add damping, start "
-            "stationary (start=None or 'stationary'), or lengthen the warm-up",
+            nonstationary_text(ns, duration, warmup, start_remedy=stationary_ok),
             NonStationaryWarning,
             stacklevel=stacklevel,
         )
@@ -188,3 +196,44 @@ def batch_spec(
             stacklevel=stacklevel,
         )
     return spec, cars, ctrls, speeds, warmup
+
+
+def nonstationary_text(ns: dict[str, Any], duration: float, warmup: float, *,
+                       start_remedy: bool, warmup_name: str = "warmup") -> str:  # fmt: skip
+    """The message of a ``NonStationaryWarning`` from the engine's note ``ns``, advising only
+    what applies: a stationary start only when ``start_remedy`` (a run forced to rest whose
+    loop has one), damping of the mode that is slow, and a longer warm-up (``warmup_name``)."""
+    freq = f"{ns['frequency']:.3g} Hz" if ns["frequency"] > 0 else "non-oscillatory"
+    mode = ns["mode"]
+    if mode.startswith("reference model"):
+        damp = "a faster reference model (am further below 0)"
+    elif mode == "actuator lag":
+        damp = "a faster actuator (a higher bandwidth)"
+    elif mode.startswith("controller"):
+        damp = "faster controller dynamics"
+    else:
+        damp = f"more damping of the {mode} mode"
+    remedies = [damp]
+    if start_remedy:
+        remedies.append("a stationary start (start=None or 'stationary')")
+    remedies.append(f"a longer {warmup_name} (now {warmup:g} s)")
+    return (
+        f"the statistics may not be stationary: {ns['reason']}, and the slowest closed-loop "
+        f"mode, {mode} (eigenvalue {ns['re']:.3g} {ns['im']:+.3g}j rad/s, {freq}), decays "
+        f"with time constant {ns['time_constant']:.3g} s, so up to {100 * ns['share']:.0f} % "
+        f"of the mean squares over the {duration:g} s window after the {warmup:g} s warm-up "
+        f"may be start-up transient; remedies: {', '.join(remedies[:-1])} or {remedies[-1]}"
+    )
+
+
+def dt_error(dt: float, e: ParameterError) -> ParameterError:
+    """The engine's refusal of the comfort filters' sample rate ``fs = 1/dt`` (``e``, naming
+    ``fs``) as the error of the ``dt`` the user gave."""
+    text = str(e)
+    need = text.split("expected ", 1)[1] if "expected " in text else text
+    return param_error(
+        "dt",
+        f"dt = {dt!r} is invalid: the ISO 2631 comfort filters sample at 1/dt = {1 / dt:g} Hz "
+        f"and need {need}",
+        type(e),
+    )

@@ -37,7 +37,7 @@ _BATCH_COLUMNS = {"comfort": "", "diverged": "1", "divergence": ""}
 #: Ids and derived columns of a sweep's rows and summary tables.
 _SWEEP_COLUMNS = {
     "point": "1", "road": "1", "travel_peak": "m", "n_roads": "1", "n_diverged": "1",
-    "n_evaluations": "1",
+    "n_evaluations": "1", "refused": "",
 }  # fmt: skip
 
 #: Parameter columns of a study's points (see :class:`damperx.Study`), by column name.

@@ -60,6 +60,10 @@ def test_sweep_help_lists_every_section_and_key() -> None:
     ):
         assert kind in text, kind
     assert "ms (kg)" in text and "speed (m/s)" in text  # units come with the keys
+    # issue 26: linked axes, refused points, growing stores, local workers
+    for words in ("zip = [[", "on_refused", '"record" | "error"', "A store grows", "--workers N",
+                  "forkserver"):  # fmt: skip
+        assert words in " ".join(text.split()), words
 
 
 def test_example_is_the_readme_study_and_parses() -> None:
@@ -132,3 +136,72 @@ class _Block(importlib.abc.MetaPathFinder):
         return None
 sys.meta_path.insert(0, _Block())
 '''
+
+
+STUDY = """
+[controller]
+type = "pd"
+kp = [-90.0, 20.0]
+[road]
+type = "iso8608"
+class = "D"
+[run]
+duration = 1.0
+n_roads = 2
+"""
+
+
+def test_sweep_reports_refused_points_and_warns_without_source_location(tmp_path) -> None:
+    # compares with: the study's own refusal (kp = -90 is positive heave feedback beyond the
+    # springs) and the warning the Python API gives for the same rows (the paper car's linear
+    # tyres pull on class D), which the command line prints as one line, without a file:line
+    (tmp_path / "s.toml").write_text(STUDY)
+    r = _cli("sweep", "s.toml", "--store", "st", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "1 of 2 points refused by the engine" in r.stdout
+    assert "UnstableDesignError (controller)" in r.stdout
+    warn = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert warn and all(ln.startswith("damperx sweep: warning: ") for ln in warn), r.stderr
+    assert any("ModelValidityWarning: the linear tyre pulls" in ln for ln in warn)
+    assert ".py:" not in r.stderr and "warnings.warn" not in r.stderr
+    study = damperx.read_study(tmp_path / "s.toml")
+    assert list(study.refused) == [0]
+
+
+def test_interrupted_sweep_says_what_is_stored_and_how_to_resume(tmp_path, monkeypatch, capsys):
+    # compares with: the store's chunk files after the interrupt, and the finished sweep of
+    # the resumed command against an uninterrupted one (bit for bit)
+    import pandas as pd
+
+    import damperx.cli as cli
+    from damperx.study import driver
+
+    (tmp_path / "s.toml").write_text(
+        "[vehicle]\nms = [1300.0, 1500.0, 1700.0]\n[road]\ntype = 'sine'\n"
+        "[run]\nn_roads = 4\nduration = 0.5\nchunk_roads = 2\n"
+    )
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("DAMPERX_NO_PROGRESS", "1")
+    real = driver.run_chunk
+    calls = []
+
+    def interrupted_at_the_fourth(task):
+        calls.append(task["chunk"])
+        if len(calls) == 4:
+            raise KeyboardInterrupt
+        return real(task)
+
+    monkeypatch.setattr(driver, "run_chunk", interrupted_at_the_fourth)
+    assert cli.main(["sweep", "s.toml", "--store", "st"]) == 130
+    err = capsys.readouterr().err.strip()
+    stored = sorted((tmp_path / "st" / "rows").glob("chunk-*.parquet"))
+    assert len(stored) == 3
+    assert err == ("damperx sweep: interrupted: 3 of 6 chunks (6 of 12 runs) are stored in "
+                   "'st'; run the same sweep with the same store again to resume (only the "
+                   "missing runs are computed) (damperx sweep s.toml --store st)"), err
+    monkeypatch.setattr(driver, "run_chunk", real)
+    assert cli.main(["sweep", "s.toml", "--store", "st"]) == 0
+    assert "computed 3 of 6 chunks (3 were stored), 6 of 12 runs" in capsys.readouterr().out
+    rows, _ = damperx.load(tmp_path / "st")
+    clean = damperx.sweep(damperx.read_study(tmp_path / "s.toml"), progress=False)
+    pd.testing.assert_frame_equal(rows, clean.rows, check_exact=True)

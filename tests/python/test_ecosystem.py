@@ -229,6 +229,7 @@ def test_missing_xarray_names_the_extra(tmp_path):
 def test_store_summary_equals_a_numpy_loop():
     # compares with: the statistics' definitions evaluated point by point with numpy (the
     # former implementation), on a table with NaN, inf and diverged rows, and a missing point
+    # (whose parameters still come from the study's points)
     import pyarrow as pa
 
     from damperx.study.store import summarise
@@ -251,7 +252,7 @@ def test_store_summary_equals_a_numpy_loop():
                      "m1": x, "m2": single, "diverged": diverged})  # fmt: skip
     out = summarise(study, rows).to_pandas()
     assert list(out["n_roads"]) == [6, 6, 0, 6] and list(out["n_diverged"]) == [1, 0, 0, 1]
-    assert out.loc[2, "ms"] is None or math.isnan(out.loc[2, "ms"])
+    assert out.loc[2, "ms"] == 1400.0 and list(out["refused"]) == [""] * 4
     for m, col in (("m1", x), ("m2", single)):
         for p in range(4):
             sel = (point == p) & ~diverged

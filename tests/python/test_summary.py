@@ -147,8 +147,8 @@ def test_compare_bad_input(comparison):
         (lambda: comparison.paired("seat_aw", other="X"), "other"),
         (lambda: comparison.table(["seat_aw", "nope"]), "metrics"),
         (lambda: comparison.table(base="nobody"), "base"),
-        (lambda: damperx.compare({}, CAR, ROAD, n_roads=2), "controllers"),
-        (lambda: damperx.compare([PD], CAR, ROAD, n_roads=2), "controllers"),
+        (lambda: damperx.compare({}, CAR, ROAD, n_roads=2), "entries"),
+        (lambda: damperx.compare([PD], CAR, ROAD, n_roads=2), "entries"),
         (lambda: damperx.compare({"PD": PD}, CAR, ROAD, n_roads=0), "n_roads"),
         (lambda: damperx.compare({"PD": "pd"}, CAR, ROAD, n_roads=2), "controller"),
         (lambda: damperx.compare({"PD": PD}, CAR, ROAD, n_roads=2, controller=PD), "controller"),
@@ -156,6 +156,87 @@ def test_compare_bad_input(comparison):
         with pytest.raises(damperx.ParameterError) as exc:
             call()
         check_param(exc, name)
+
+
+def test_compare_entries_of_cars_controllers_and_hardware():
+    # Reference: each entry run alone by damperx.batch with its own car, controller and
+    # hardware and the same seed: compare() must drive every entry on the same roads and
+    # change no bit of any of them.
+    heavy = damperx.Vehicle(ms=1800.0, csf=1500.0, csr=1500.0, ct=100.0)
+    slow = damperx.Actuator(bandwidth=8.0)
+    noise = damperx.SensorNoise(heave_rate=0.01)
+    entries = {
+        "passive": (CAR, damperx.Passive()),
+        "LMFC": LMFC,
+        "LMFC, slow actuator": {"controller": LMFC, "actuator": slow},
+        "LMFC, heavy, noisy": {"car": heavy, "controller": LMFC, "sensor_noise": noise},
+    }
+    cmp = damperx.compare(entries, CAR, ROAD, n_roads=4, seed=2, **KW)
+    runs = {"passive": (CAR, damperx.Passive(), None, None), "LMFC": (CAR, LMFC, None, None),
+            "LMFC, slow actuator": (CAR, LMFC, slow, None),
+            "LMFC, heavy, noisy": (heavy, LMFC, None, noise)}  # fmt: skip
+    for name, (car, ctrl, act, sn) in runs.items():
+        ref = damperx.batch(car, ctrl, ROAD, n_roads=4, seed=2, actuator=act, sensor_noise=sn,
+                            **KW).metrics  # fmt: skip
+        cols = ["seat_aw", "force_rms_fl", "tyre_load_ratio_rl", "travel_peak_rr"]
+        np.testing.assert_array_equal(cmp.metrics[name][cols].to_numpy(), ref[cols].to_numpy())
+        assert cmp.entries[name] == {"car": car, "controller": ctrl, "actuator": act,
+                                     "sensor_noise": sn}  # fmt: skip
+    t = cmp.table(["seat_aw"])
+    assert t.index.names == ["metric", "entry"]
+    assert list(t.index.get_level_values("entry")) == list(entries)
+    # the default hardware of compare() applies to entries that do not set their own
+    sat = damperx.Actuator(saturation=300.0)
+    both = damperx.compare({"a": LMFC, "b": {"controller": LMFC, "actuator": slow}}, CAR, ROAD,
+                           n_roads=2, seed=2, actuator=sat, **KW)  # fmt: skip
+    assert both.entries["a"]["actuator"] == sat and both.entries["b"]["actuator"] == slow
+
+
+def test_compare_entry_errors_and_names():
+    other_track = damperx.Vehicle(track=1.7, csf=1500.0, csr=1500.0, ct=100.0)
+    for call, name in [
+        (lambda: damperx.compare({"a": (CAR,)}, CAR, ROAD, n_roads=2), "entries"),
+        (lambda: damperx.compare({"a": {"car": CAR}}, CAR, ROAD, n_roads=2), "entries"),
+        (lambda: damperx.compare({"a": {"controller": PD, "gain": 1}}, CAR, ROAD, n_roads=2),
+         "entries"),
+        (lambda: damperx.compare({"a": PD}, road=ROAD, n_roads=2), "car"),
+        # two tracks on one isotropic random road are two different road pairs
+        (lambda: damperx.compare({"a": PD, "b": (other_track, PD)}, CAR, ROAD, n_roads=2),
+         "road"),
+        (lambda: damperx.compare({"a": PD, "b": LMFC}, CAR, ROAD, n_roads=2, dt=-1.0), "dt"),
+    ]:
+        with pytest.raises(damperx.ParameterError) as exc:
+            call()
+        check_param(exc, name)
+    with pytest.raises(damperx.ParameterError, match="entry 'b'"):
+        damperx.compare({"a": PD, "b": "pd"}, CAR, ROAD, n_roads=2)
+    # with the track width given, every entry drives the same surface
+    road = damperx.ISO8608Road("C", track_width=1.6)
+    cmp = damperx.compare({"a": PD, "b": (other_track, PD)}, CAR, road, n_roads=2, **KW)
+    assert cmp.names == ["a", "b"]
+
+
+def test_compare_warning_names_the_entry():
+    # compares with: the warning damperx.batch gives for the same entry, which compare() must
+    # say again with the entry's name (the paper's undamped car pulls its tyres on class D)
+    paper = damperx.Vehicle()
+    road = damperx.ISO8608Road("D")
+    with pytest.warns(damperx.ModelValidityWarning) as alone:
+        damperx.batch(paper, damperx.Passive(), road, n_roads=2, seed=1, **KW)
+    with pytest.warns(damperx.ModelValidityWarning) as rec:
+        damperx.compare({"damped": LMFC, "paper car": (paper, damperx.Passive())}, CAR, road,
+                        n_roads=2, seed=1, **KW)  # fmt: skip
+    msgs = [str(w.message) for w in rec if w.category is damperx.ModelValidityWarning]
+    assert msgs == [f"entry 'paper car': {alone[0].message}"], msgs
+
+
+def test_default_metrics_are_reachable_from_damperx_compare():
+    # damperx.compare is the function (the module hides behind it): the names its docs cite
+    import importlib
+
+    module = importlib.import_module("damperx.compare")
+    assert damperx.compare.DEFAULT_METRICS == module.DEFAULT_METRICS
+    assert all(m in damperx.METRIC_UNITS for m in damperx.compare.DEFAULT_METRICS)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -138,7 +138,11 @@ def test_sensor_noise_bandwidth_axis_equals_independent_batches() -> None:
 
 
 def test_sensor_noise_band_too_fast_for_dt_names_the_point() -> None:
+    # 200 Hz noise needs dt <= 1 / (8 * 200 Hz) = 0.625 ms: at 1 ms the engine refuses point 1,
+    # which the study records (the default) or raises (on_refused = "error"), naming it
     cfg = {**BASE, "sensor_noise": {"heave": 1e-3, "bandwidth": [50.0, 200.0]}}
     with pytest.raises(ValueError, match="at point 1") as exc:
-        dx.sweep(cfg, progress=False)
+        dx.Study({**cfg, "run": {**BASE["run"], "on_refused": "error"}})
     assert exc.value.parameter == "run.dt"
+    study = dx.Study(cfg)
+    assert list(study.refused) == [1] and study.refused[1].startswith("ParameterError (run.dt)")

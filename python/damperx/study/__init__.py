@@ -9,7 +9,7 @@ sections, keys and their normalisation) over ``sampling`` (seeded draws of range
 ``damperx.load``, ``damperx.optimize`` ... are these same objects.
 """
 
-from .driver import SweepResult, sweep
+from .driver import SweepInterrupted, SweepResult, sweep
 from .optimize import TABLE2, OptimizeResult, evaluate, optimize, pareto
 from .schema import EXAMPLE_STUDY, config_help
 from .store import StoreIncompleteError, StoreMismatchError, load
@@ -20,6 +20,7 @@ __all__ = [
     "read_study",
     "sweep",
     "SweepResult",
+    "SweepInterrupted",
     "load",
     "StoreMismatchError",
     "StoreIncompleteError",

@@ -41,6 +41,21 @@ default 0) -+ half the point's vehicle track (``damperx.ProfileRoad.from_crg``);
 relative to the TOML file, or to the working directory for a dict. The study's hash covers
 the file's contents, and workers receive the arrays, not the path.
 
+Axes multiply: every combination of their values is a point. A top-level ``zip`` links axes
+instead, advancing listed axes together (each group's lists of one length; the same values
+may recur in a linked axis, the linked tuples may not)::
+
+    zip = [["vehicle.ms", "vehicle.ixx", "vehicle.iyy"]]   # before the first [section]
+    [vehicle]
+    ms = [1200.0, 1500.0, 1800.0]
+    ixx = [368.0, 460.0, 552.0]        # derived values are given, not computed
+    iyy = [1728.0, 2160.0, 2592.0]
+
+A point the engine refuses (an unstable closed loop, a step RK4 cannot take, a road the step
+does not resolve) is recorded with its reason (``[run] on_refused = "record"``, the default)
+and the study completes; ``on_refused = "error"`` stops the study at the first such point
+instead. A study none of whose points can run is refused as a whole either way.
+
 Points differing only in a field their controller type ignores (``km`` of a skyhook point,
 ``c_sky`` of an LMFC point) are one point. A point's actuator is ``damperx.Actuator`` of the
 ``[actuator]`` keys (an ``inf`` value is that limit's ``None``), its noise
@@ -80,7 +95,7 @@ from ..units import metric_unit
 from ..vehicle import Vehicle
 from .sampling import SAMPLERS
 
-__all__ = ["EXAMPLE_STUDY", "MAX_POINTS", "config_help"]
+__all__ = ["EXAMPLE_STUDY", "MAX_POINTS", "ON_REFUSED", "config_help"]
 
 _FLOAT, _INT, _STR, _BOOL = "float", "int", "str", "bool"
 #: Most points a study may have: each point is a Python object set and a batch call group,
@@ -139,7 +154,13 @@ _RUN_AXES = {
 #: [run] keys that must be scalars.
 _RUN_SCALARS = {
     "n_roads": _INT, "seed": _INT, "common_random_numbers": _BOOL, "chunk_roads": _INT,
+    "on_refused": _STR,
 }  # fmt: skip
+#: ``[run] on_refused`` values: a refused point is recorded (its rows NaN, ``refused`` giving
+#: the reason) or stops the study.
+ON_REFUSED = ("record", "error")
+#: [run] keys that choose how a study runs, not what it computes: left out of its hash.
+_RUN_OPTIONS = ("chunk_roads", "on_refused")
 _SAMPLE_KEYS = {"n": _INT, "seed": _INT, "method": _STR}
 _SECTIONS = ("vehicle", "controller", "road", "run", "sample", "actuator", "sensor_noise")
 #: Sections whose keys are point parameters (and may be axes or ranges).
@@ -212,17 +233,27 @@ def config_help() -> str:
         if fields:
             rows.append(("", f"{kind}: {keys('road', fields)}"))
     rows += [("[run]", keys("run", _RUN_AXES)),
-             ("", "single values: " + keys("run", _RUN_SCALARS) + "; n_roads is required"),
+             ("", "single values: " + keys("run", _RUN_SCALARS) + "; n_roads is required; "
+                  "on_refused = " + " | ".join(f'"{v}"' for v in ON_REFUSED) + " (a point "
+                  "the engine refuses, e.g. an unstable loop, is recorded in the refused "
+                  "column, or stops the study; default record)"),
              ("[actuator]", "optional: " + keys("actuator", _ACTUATOR_KEYS)),
              ("[sensor_noise]", "optional standard deviations: " + keys("sensor_noise",
                                                                           _NOISE_KEYS)),
              ("[sample]", keys("sample", _SAMPLE_KEYS) + "; method = " + " | ".join(SAMPLERS))]
+    rows.append(("zip", 'top level, before the first [section]: zip = [["vehicle.ms", '
+                        '"vehicle.ixx"], ...] advances the listed axes together (lists of one '
+                        "length) instead of crossing them"))  # fmt: skip
     lines = ["study TOML: a list is an axis, a scalar is fixed, { min = .., max = .., "
-             "log = false } a range sampled [sample] n times", ""]  # fmt: skip
+             "log = false } a range sampled [sample] n times; axes cross (every combination) "
+             "unless zip links them", ""]  # fmt: skip
     for head, text in rows:
         lines += textwrap.wrap(text, 96, initial_indent=f"  {head:<16}",
                                subsequent_indent=" " * 20)  # fmt: skip
-    lines += ["", "damperx sweep --example prints a commented study."]
+    lines += ["", "A store grows: re-run with more axis values, points or roads (same seed, "
+              "duration, step ...) and only the new runs are computed; a study that changes "
+              "a stored point is refused, naming the keys.",
+              "damperx sweep --example prints a commented study."]
     return "\n".join(lines)
 
 
@@ -257,8 +288,10 @@ def _typed(key: str, value: Any, kind: str) -> Any:
     return bool(value)
 
 
-def _spec(key: str, value: Any, kind: str, axis_ok: bool = True) -> Any:
-    """Normalise a config value: a scalar, a list (axis) or a range table."""
+def _spec(key: str, value: Any, kind: str, axis_ok: bool = True,
+          linked: frozenset[str] = frozenset()) -> Any:
+    """Normalise a config value: a scalar, a list (axis) or a range table. An axis may repeat a
+    value only when ``key`` is in ``linked`` (a zipped axis: its tuples must differ)."""
     if isinstance(value, Mapping):
         if not axis_ok:
             raise param_error(key, "must be a single value, not a range", keyed=True)
@@ -287,7 +320,7 @@ def _spec(key: str, value: Any, kind: str, axis_ok: bool = True) -> Any:
         if len(value) == 0:
             raise param_error(key, "an axis needs at least one value", keyed=True)
         items = [_typed(f"{key}[{i}]", v, kind) for i, v in enumerate(value)]
-        if len(set(items)) != len(items):
+        if len(set(items)) != len(items) and key not in linked:
             raise param_error(key, f"the axis {items} repeats a value", keyed=True)
         return items
     return _typed(key, value, kind)
@@ -350,13 +383,15 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     """Check every key, type and shape of a study config; fill the defaults that matter."""
     if not isinstance(raw, Mapping):
         raise param_error("config", "a study is a table of sections", keyed=True)
-    unknown = set(raw) - set(_SECTIONS) - {"optimize"}
+    unknown = set(raw) - set(_SECTIONS) - {"optimize", "zip"}
     if unknown:
         raise param_error(
             sorted(unknown)[0],
-            f"unknown section (expected {', '.join(_SECTIONS)})",
+            f"unknown section (expected {', '.join(_SECTIONS)}, or the top-level zip)",
             keyed=True,
         )
+    groups = _zip_groups(raw.get("zip"))
+    linked = frozenset(k for g in groups for k in g)
     cfg: dict[str, dict[str, Any]] = {}
     for name in _SECTIONS:
         sec = raw.get(name, {})
@@ -372,14 +407,14 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
                 f"unknown key (expected one of {sorted(_VEHICLE_KEYS)})",
                 keyed=True,
             )
-        out["vehicle"][key] = _spec(f"vehicle.{key}", value, _VEHICLE_KEYS[key])
+        out["vehicle"][key] = _spec(f"vehicle.{key}", value, _VEHICLE_KEYS[key], linked=linked)
 
     for sec, types, default, label in (
         ("controller", {k: dict.fromkeys(v, _FLOAT) for k, v in _CONTROLLER_TYPES.items()},
          "lmfc", "controller"),
         ("road", _ROAD_TYPES, "iso8608", "road"),
     ):  # fmt: skip
-        kinds = _spec(f"{sec}.type", cfg[sec].get("type", default), _STR)
+        kinds = _spec(f"{sec}.type", cfg[sec].get("type", default), _STR, linked=linked)
         for k in _options(kinds):
             if k not in types:
                 raise param_error(
@@ -403,12 +438,12 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
                     f"unknown key for {sec} type {kinds!r} (expected one of {sorted(allowed)})",
                     keyed=True,
                 )
-            out[sec][key] = _spec(f"{sec}.{key}", value, allowed[key])
+            out[sec][key] = _spec(f"{sec}.{key}", value, allowed[key], linked=linked)
 
     run = cfg["run"]
     for key, value in run.items():
         if key in _RUN_AXES:
-            out["run"][key] = _spec(f"run.{key}", value, _RUN_AXES[key])
+            out["run"][key] = _spec(f"run.{key}", value, _RUN_AXES[key], linked=linked)
         elif key in _RUN_SCALARS:
             out["run"][key] = _spec(f"run.{key}", value, _RUN_SCALARS[key], axis_ok=False)
         else:
@@ -429,6 +464,13 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
                 f"{out['run'][key]} is invalid: expected >= {lo}",
                 keyed=True,
             )
+    if out["run"].get("on_refused", "record") not in ON_REFUSED:
+        raise param_error(
+            "run.on_refused",
+            f"{out['run']['on_refused']!r} is invalid: expected one of "
+            f"{', '.join(repr(v) for v in ON_REFUSED)}",
+            keyed=True,
+        )
     for key in ("speed", "duration", "dt"):
         for v in _options(out["run"][key]):
             if isinstance(v, float) and not v > 0:
@@ -445,7 +487,7 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
                     f"unknown key (expected one of {sorted(keys)})",
                     keyed=True,
                 )
-            out[sec][key] = _spec(f"{sec}.{key}", value, keys[key])
+            out[sec][key] = _spec(f"{sec}.{key}", value, keys[key], linked=linked)
 
     for key, value in cfg["sample"].items():
         if key not in _SAMPLE_KEYS:
@@ -487,7 +529,71 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     for sec in _HARDWARE:  # absent or empty: left out, so older studies keep their hash
         if not out[sec]:
             del out[sec]
+    if groups:  # absent: left out, so studies without linked axes keep their hash
+        _check_zip(groups, out)
+        out["zip"] = [list(g) for g in groups]
     return out
+
+
+def _zip_groups(raw: Any) -> list[tuple[str, ...]]:
+    """The top-level ``zip``: groups of ``section.key`` names (lists of strings), each name in
+    one group only."""
+    if raw is None:
+        return []
+    if not isinstance(raw, (list, tuple)) or not all(
+        isinstance(g, (list, tuple)) and all(isinstance(k, str) for k in g) for g in raw
+    ):
+        raise param_error(
+            "zip",
+            f"{raw!r} is invalid: expected a list of groups of axis names, e.g. "
+            '[["vehicle.ms", "vehicle.ixx", "vehicle.iyy"]]',
+            keyed=True,
+        )
+    seen: set[str] = set()
+    groups = []
+    for i, g in enumerate(raw):
+        if len(g) < 2:
+            raise param_error(f"zip[{i}]", f"{list(g)!r}: a group links at least two axes",
+                              keyed=True)  # fmt: skip
+        for k in g:
+            if k in seen:
+                raise param_error(f"zip[{i}]", f"{k} is linked twice (one group per axis)",
+                                  keyed=True)  # fmt: skip
+            seen.add(k)
+        groups.append(tuple(g))
+    return groups
+
+
+def _check_zip(groups: list[tuple[str, ...]], out: Mapping[str, Any]) -> None:
+    """Every linked name is a list axis of the study, a group's lists have one length and its
+    tuples differ."""
+    for i, g in enumerate(groups):
+        lists = []
+        for k in g:
+            sec, _, key = k.partition(".")
+            spec = out.get(sec, {}).get(key) if sec in _PARAM_SECTIONS else None
+            if not isinstance(spec, list) or (sec == "controller" and key in _LTI_KEYS):
+                what = ("a range: ranges are drawn jointly already" if isinstance(spec, dict)
+                        else "not set" if spec is None else "a single value")  # fmt: skip
+                raise param_error(
+                    f"zip[{i}]",
+                    f"{k} is {what}; zip links axes (lists) of the study, named section.key",
+                    keyed=True,
+                )
+            lists.append(spec)
+        first = len(lists[0])
+        for k, spec in zip(g[1:], lists[1:]):
+            if len(spec) != first:
+                raise param_error(
+                    f"zip[{i}]",
+                    f"{k} has {len(spec)} values but {g[0]} has {first}: linked axes "
+                    "advance together, so their lists need one length",
+                    keyed=True,
+                )
+        tuples = list(zip(*lists))
+        if len(set(tuples)) != len(tuples):
+            raise param_error(f"zip[{i}]", f"the linked values of {list(g)} repeat a tuple",
+                              keyed=True)  # fmt: skip
 
 
 def _lti_section(sec: Mapping[str, Any]) -> dict[str, Any]:

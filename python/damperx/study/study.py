@@ -1,6 +1,16 @@
-"""A validated parameter study, :class:`Study`: the base scenario and its axes expanded into
-points (a Vehicle, controller, road and hardware each), checked up front (every point builds,
-every step size is stable), and planned as picklable chunk tasks for the workers."""
+"""A validated parameter study, :class:`Study`: the base scenario and its axes (crossed, or
+advanced together where ``zip`` links them) expanded into points (a Vehicle, controller, road
+and hardware each), checked up front (every point builds, the engine accepts every point or
+it is recorded as refused), keyed by what defines each point and its roads, and planned as
+picklable chunk tasks for the workers.
+
+A point's key (:attr:`Study.point_keys`) is the SHA-256 of what its results depend on: the
+car, the controller (an LTI design by its matrices' content), the road (a measured profile by
+its file's content), speed, duration, step, warm-up, seat, actuator, sensor noise and the
+master seed. A (point, road) run is identified by its point's key and its road number, and
+its metrics depend on nothing else (the engine's determinism contract: any chunking, thread
+count, lane width or batch composition gives the same bits), which is what lets a store grow.
+"""
 
 from __future__ import annotations
 
@@ -29,8 +39,8 @@ from .sampling import _draw, _sampler_id
 from .schema import (
     _CONTROLLER_CLASS, _CONTROLLER_FIELDS, _CONTROLLER_TYPES, _HARDWARE, _HARDWARE_COLUMN,
     _LIMIT_DEFAULTS, _NOISE_KEYS, _ACTUATOR_KEYS, _PARAM_SECTIONS, _ROAD_CLASS, _ROAD_COLUMN,
-    _ROAD_TYPES, _ROAD_TYPES_KIND, _RUN_SCALARS, _VEHICLE_KEYS, MAX_POINTS, _controller_dict,
-    _FLOAT, _LTI_KEYS, _LTI_MATRICES, _lti_digest, _normalise, _options,
+    _ROAD_TYPES, _ROAD_TYPES_KIND, _RUN_OPTIONS, _RUN_SCALARS, _VEHICLE_KEYS, MAX_POINTS,
+    _controller_dict, _FLOAT, _LTI_KEYS, _LTI_MATRICES, _lti_digest, _normalise, _options,
 )  # fmt: skip
 from .workers import _road_task
 
@@ -67,15 +77,20 @@ class Study:
         One ``(Vehicle, controller, road)`` per point.
     hardware : list of tuple
         One ``(Actuator or None, SensorNoise or None)`` per point.
-    n_roads, seed, common_random_numbers
+    refused : dict of int to str
+        The points the engine refuses (``[run] on_refused = "record"``), each with its reason:
+        the error's class, the key it names and its message (an unstable closed loop, a step
+        RK4 cannot take, a road the step does not resolve). They are not run; their rows
+        carry NaN metrics and this reason in the ``refused`` column.
+    n_roads, seed, common_random_numbers, on_refused
         From ``[run]``.
 
     Raises
     ------
     ParameterError
         Unknown keys, wrong types, out-of-range values (also a Vehicle, controller or road a
-        point cannot build, and RK4 step sizes too large for a point), each naming the key as
-        ``section.key``.
+        point cannot build), each naming the key as ``section.key``; a point the engine
+        refuses when ``on_refused = "error"``, or the first one when every point is refused.
     """
 
     def __init__(self, config: Mapping[str, Any], base_dir: str | os.PathLike[str] = ".") -> None:
@@ -90,8 +105,17 @@ class Study:
         self.seed: int = run["seed"]
         self.common_random_numbers: bool = run["common_random_numbers"]
         self.chunk_roads: int | None = run.get("chunk_roads")
+        self.on_refused: str = run.get("on_refused", "record")
+        self.refused: dict[int, str] = {}
+        #: The error of each refused point (raised when every point is refused).
+        self._refusals: dict[int, ParameterError] = {}
+        #: The controller fields of points whose controller cannot be built (refused).
+        self._unbuilt: dict[int, dict[str, Any]] = {}
+        self._keys: list[str] | None = None
         self.points, self.objects, self.hardware = self._expand()
         self._check_steps()
+        if len(self.refused) == self.n_points:  # nothing would run: the study is wrong
+            raise self._refusals[min(self._refusals)]
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike[str]) -> Study:
@@ -129,6 +153,9 @@ class Study:
             config = {**config, "controller": {**ctrl, "lti_sha256": self._lti[1]}}
         if self.sampler is not None:
             config = {**config, "sampler": self.sampler}
+        # how the study runs (chunking, refused points) does not change a result
+        config = {**config, "run": {k: v for k, v in config["run"].items()
+                                    if k not in _RUN_OPTIONS}}  # fmt: skip
         text = json.dumps(config, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
 
@@ -172,14 +199,35 @@ class Study:
         axes.sort(key=order)  # stable: the config order within each class
         return axes, ranges
 
+    def _units(
+        self, axes: list[tuple[str, str, list[Any]]]
+    ) -> list[list[tuple[str, str, list[Any]]]]:
+        """The axes as the product's factors: one axis alone, or a ``zip`` group of linked
+        axes (at the place of its first member in the axis order)."""
+        group_of = {k: i for i, g in enumerate(self.config.get("zip", [])) for k in g}
+        units: list[list[tuple[str, str, list[Any]]]] = []
+        at: dict[int, int] = {}
+        for a in axes:
+            g = group_of.get(f"{a[0]}.{a[1]}")
+            if g is None:
+                units.append([a])
+            elif g in at:
+                units[at[g]].append(a)
+            else:
+                at[g] = len(units)
+                units.append([a])
+        return units
+
     def _expand(
         self,
     ) -> tuple[list[dict[str, Any]], list[tuple[Any, ...]], list[tuple[Any, Any]]]:
         axes, ranges = self._axes()
+        units = self._units(axes)
         n_samples = self.config["sample"]["n"] if ranges else 1
-        total = math.prod(len(a[2]) for a in axes) * n_samples
+        total = math.prod(len(u[0][2]) for u in units) * n_samples
         if total > MAX_POINTS:
-            sizes = ", ".join(f"{a[0]}.{a[1]}: {len(a[2])}" for a in axes)
+            sizes = ", ".join("/".join(f"{a[0]}.{a[1]}" for a in u) + f": {len(u[0][2])}"
+                              for u in units)  # fmt: skip
             if ranges:
                 sizes += f", sample.n: {n_samples}"
             biggest = max(axes, key=lambda a: len(a[2])) if axes else None
@@ -212,12 +260,15 @@ class Study:
         objects: list[tuple[Any, ...]] = []
         hardware: list[tuple[Any, Any]] = []
         seen: set[tuple[Any, ...]] = set()
-        for combo in itertools.product(*[a[2] for a in axes]):
+        # each factor's values: one tuple per step (a linked group's members advance together)
+        factors = [list(zip(*[a[2] for a in u])) for u in units]
+        for combo in itertools.product(*factors):
             for sample in samples:
                 vals = dict(fixed)
-                vals.update({(a[0], a[1]): v for a, v in zip(axes, combo)})
+                for u, step in zip(units, combo):
+                    vals.update({(a[0], a[1]): v for a, v in zip(u, step)})
                 vals.update(sample)
-                point, obj, hw = self._point(
+                point, obj, hw, refusal = self._point(
                     vals, ctrl_cols, road_keys, DEFAULT_SEAT, len(points)
                 )
                 key = tuple(
@@ -227,10 +278,23 @@ class Study:
                 if key in seen:  # a field irrelevant to this point's type: same point
                     continue
                 seen.add(key)
+                if refusal is not None:
+                    err, fields = refusal
+                    self._refuse(len(points), err)
+                    self._unbuilt[len(points)] = fields
                 points.append(point)
                 objects.append(obj)
                 hardware.append(hw)
         return points, objects, hardware
+
+    def _refuse(self, p: int, err: ParameterError) -> None:
+        """Record point ``p`` as refused by ``err`` (a keyed error naming ``section.key``)."""
+        self._refusals[p] = err
+        text = str(err)
+        prefix = f"{err.parameter}: "
+        body = text[len(prefix):] if text.startswith(prefix) else text
+        body = body.split(" (at point ")[0]  # the point's parameters are its row's columns
+        self.refused[p] = f"{type(err).__name__} ({err.parameter}): {body}"
 
     def _point(
         self,
@@ -239,7 +303,9 @@ class Study:
         road_keys: list[str],
         seat: tuple[float, float],
         index: int,
-    ) -> tuple[dict[str, Any], tuple[Any, ...], tuple[Any, Any]]:
+    ) -> tuple[dict[str, Any], tuple[Any, ...], tuple[Any, Any], Any]:
+        """A point's columns, objects and hardware, and (error, controller fields) when its
+        controller is an unstable design the study records as refused (else None)."""
         def sec(name: str) -> dict[str, Any]:
             return {k: v for (s, k), v in vals.items() if s == name}
 
@@ -266,11 +332,20 @@ class Study:
         fields = {k: v for k, v in c.items() if k in _CONTROLLER_TYPES[ctype]}
         if ctype == "lmfc" and "bm" not in fields:
             fields["bm"] = -fields.get("am", LMFC.am)  # unit DC gain, as in Table 2
+        refusal = None
         if ctype == "lti":
             assert self._lti is not None  # built by __init__ whenever "lti" is a type
             controller = self._lti[0]
         else:
-            controller = build("controller", _CONTROLLER_CLASS[ctype], fields, {})
+            try:
+                controller = build("controller", _CONTROLLER_CLASS[ctype], fields, {})
+            except UnstableDesignError as e:  # e.g. LMFC gains whose error dynamics grow
+                if self.on_refused != "record":
+                    raise
+                cls = _CONTROLLER_CLASS[ctype]
+                full = {k: float(fields.get(k, getattr(cls, k)))
+                        for k in _CONTROLLER_TYPES[ctype]}  # fmt: skip
+                controller, refusal = None, (e, {"type": ctype, **full})
         r = sec("road")
         rtype = r.pop("type")
         rfields = {k: v for k, v in r.items() if k in _ROAD_TYPES[rtype]}
@@ -311,8 +386,10 @@ class Study:
         if "travel_limit" in point and point["travel_limit"] is None:
             point["travel_limit"] = math.inf
         point["controller"] = ctype
+        gains = refusal[1] if refusal is not None else {
+            k: getattr(controller, k) for k in _CONTROLLER_TYPES[ctype]}  # fmt: skip
         for k in ctrl_cols:
-            point[k] = float(getattr(controller, k)) if k in _CONTROLLER_TYPES[ctype] else math.nan
+            point[k] = float(gains[k]) if k in _CONTROLLER_TYPES[ctype] else math.nan
         point["road_type"] = rtype
         for k in road_keys:
             col = _ROAD_COLUMN.get(k, k)
@@ -347,52 +424,76 @@ class Study:
             for k in _NOISE_KEYS:
                 if k in n:
                     point[_HARDWARE_COLUMN["sensor_noise", k]] = n[k]
-        return point, (vehicle, controller, road), (actuator, noise)
+        return point, (vehicle, controller, road), (actuator, noise), refusal
 
     def _check_steps(self) -> None:
-        """Refuse, before any work, a point the engine would refuse (naming it): a dt RK4
+        """Probe, before any work, every point for what the engine would refuse: a dt RK4
         cannot integrate, an unstable closed loop, a sensor-noise band or a fixed road the
-        step does not resolve."""
+        step does not resolve. A refused point is recorded (``on_refused = "record"``) or
+        raised (``"error"``), naming it."""
         # a probe is a check, not a result: no validity warning from it
         # an actuator's force lag adds a fast mode, the noise band and a fixed road's shortest
         # wavelength must be resolved: hardware and fixed roads are part of the probe
         by_call: dict[tuple[Any, ...], list[int]] = {}
-        combos: set[tuple[Any, ...]] = set()
+        # points with equal (car, controller, dt, speed, hardware, fixed road) share a verdict:
+        # the first of them is probed for all
+        alike: dict[tuple[Any, ...], list[int]] = {}
         for i, (p, (car, ctrl, _)) in enumerate(zip(self.points, self.objects)):
+            if i in self.refused:  # its controller could not be built
+                continue
             act, noise = self.hardware[i]
-            road = self.group_key(i)[0] if p["road_type"] in ("sine", "bump", "profile") else None
+            road = self._fixed_road(i)
             key = (car, ctrl, p["dt"], p["speed"], act, noise, road)
-            if key not in combos:
-                combos.add(key)
+            if key not in alike:
+                alike[key] = []
                 by_call.setdefault((p["dt"], act, noise, road), []).append(i)
+            alike[key].append(i)
+        first_of = {members[0]: members for members in alike.values()}
         for (dt, act, noise, road), idx in by_call.items():
             probe_road = FlatRoad() if road is None else self.objects[idx[0]][2]
             try:
                 self._probe(_run_batch, probe_road, dt, idx, act, noise)
+                continue
             except ParameterError:
-                for i in idx:  # find the first point that fails, to name it
-                    try:
-                        self._probe(_run_batch, probe_road, dt, [i], act, noise)
-                    except ParameterError as e:
-                        if isinstance(e, StepSizeError):
-                            key = "run.dt"
-                        elif isinstance(e, UnstableDesignError) and e.parameter == "controller":
-                            key = "controller"
-                        elif e.parameter in _VEHICLE_KEYS:
-                            key = f"vehicle.{e.parameter}"
-                        else:
-                            key = f"run.{e.parameter}"
-                        err = param_error(
-                            key,
-                            f"{e} (at point {i}: {self.points[i]})",
-                            type(e),
-                            keyed=True,
-                        )
-                        for attr in ("mode", "eigenvalue"):
-                            if getattr(e, attr, None) is not None:
-                                setattr(err, attr, getattr(e, attr))
-                        raise err from None
-                raise
+                pass
+            failed = False
+            for i in idx:  # probe each point, to name those that fail
+                try:
+                    self._probe(_run_batch, probe_road, dt, [i], act, noise)
+                except ParameterError as e:
+                    failed = True
+                    if self.on_refused == "error":
+                        raise self._named(i, e) from None
+                    for j in first_of[i]:
+                        self._refuse(j, self._named(j, e))
+            if not failed:  # the group fails but no point alone does: not a point's fault
+                self._probe(_run_batch, probe_road, dt, idx, act, noise)
+
+    def _fixed_road(self, i: int) -> Any:
+        p = self.points[i]
+        return self.group_key(i)[0] if p["road_type"] in ("sine", "bump", "profile") else None
+
+    def _named(self, i: int, e: ParameterError) -> ParameterError:
+        """The engine's refusal ``e`` of point ``i`` as a keyed study error (``run.dt``,
+        ``controller``, ``vehicle.ms`` ...) naming the point."""
+        if e.parameter is not None and "." in e.parameter:  # already a study key
+            key = e.parameter
+        elif isinstance(e, StepSizeError):
+            key = "run.dt"
+        elif isinstance(e, UnstableDesignError) and e.parameter == "controller":
+            key = "controller"
+        elif e.parameter in _VEHICLE_KEYS:
+            key = f"vehicle.{e.parameter}"
+        else:
+            key = f"run.{e.parameter}"
+        text = str(e)
+        if text.startswith(f"{key}: "):
+            text = text[len(key) + 2:].split(" (at point ")[0]
+        err = param_error(key, f"{text} (at point {i}: {self.points[i]})", type(e), keyed=True)
+        for attr in ("mode", "eigenvalue"):
+            if getattr(e, attr, None) is not None:
+                setattr(err, attr, getattr(e, attr))
+        return err
 
     def _probe(
         self, batch: Any, road: Any, dt: float, idx: list[int], actuator: Any, noise: Any
@@ -402,7 +503,7 @@ class Study:
         speeds = [self.points[i]["speed"] for i in idx]
         _run_batch(cars, ctrls, road, n_roads=len(idx), speed=speeds, duration=dt, dt=dt,
               warmup=0.0, progress=False, threads=1, actuator=actuator,
-              sensor_noise=noise)  # fmt: skip
+              sensor_noise=noise, warn=False)  # fmt: skip
 
     def _lti_design(self) -> tuple[LTIController, str] | None:
         """The ``lti`` controller of the study (None without one) and its matrices' digest;
@@ -520,6 +621,42 @@ class Study:
         p, j = divmod(slot, self.n_roads)
         return j if self.common_random_numbers else p * self.n_roads + j
 
+    def first_road(self, p: int) -> int:
+        """Number of point ``p``'s first road: 0 with common random numbers (every point
+        drives roads ``0 .. n_roads - 1``), else ``p * n_roads``."""
+        return 0 if self.common_random_numbers else p * self.n_roads
+
+    @property
+    def point_keys(self) -> list[str]:
+        """Each point's key: what its results depend on, hashed (see the module docs)."""
+        if self._keys is None:
+            self._keys = [self._point_key(p) for p in range(self.n_points)]
+        return self._keys
+
+    def _point_key(self, p: int) -> str:
+        pt = self.points[p]
+        car, ctrl, _ = self.objects[p]
+        if p in self._unbuilt:
+            controller: Any = self._unbuilt[p]
+        elif isinstance(ctrl, LTIController):  # by content: the design, not its label
+            assert self._lti is not None
+            controller = {"type": "lti", "sha256": self._lti[1],
+                          "measurements": list(ctrl.measurements), "outputs": ctrl.outputs}
+        else:
+            controller = _controller_dict(ctrl)
+        road, duration, dt, warmup, seat_x, seat_y, hw = self.group_key(p)
+        what = {"car": dataclasses.asdict(car), "controller": controller, "road": road,
+                "speed": pt["speed"], "duration": duration, "dt": dt, "warmup": warmup,
+                "seat": [seat_x, seat_y], "hardware": hw, "seed": self.seed}  # fmt: skip
+        text = json.dumps(what, sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+    def run_slots(self) -> np.ndarray:
+        """The global slots (``point * n_roads + j``) to run: every slot of a point not
+        refused, in order."""
+        runs = np.setdiff1d(np.arange(self.n_points), np.fromiter(self.refused, np.int64))
+        return (runs[:, None] * self.n_roads + np.arange(self.n_roads)).reshape(-1)
+
     def auto_chunk_roads(self) -> int:
         """Roads per chunk: ~2e7 RK4 road-steps (about a second on 2 cores), and at least
         ~64 chunks for a large sweep, but never fewer than 8 roads."""
@@ -528,21 +665,27 @@ class Study:
         by_cost = int(2e7 // max(steps, 1.0))
         return int(max(8, min(by_cost, 4096, math.ceil(total / 64))))
 
-    def plan(self, chunk_roads: int) -> list[dict[str, Any]]:
-        """Picklable task descriptions, one per chunk, in order."""
-        total = self.n_points * self.n_roads
+    def plan(self, chunk_roads: int, slots: Any = None) -> list[dict[str, Any]]:
+        """Picklable task descriptions, one per chunk of ``chunk_roads`` consecutive slots of
+        ``slots`` (default :meth:`run_slots`), in order. A chunk is named by its runs (the
+        SHA-256 of their point keys and road numbers), so the same runs make the same chunk
+        whatever study plans them."""
+        slots = self.run_slots() if slots is None else np.asarray(slots, dtype=np.int64)
         keys = [self.group_key(p) for p in range(self.n_points)]
+        point_keys = self.point_keys
         # road numbers matter for a random road, and for sensor noise (stream first_road + i)
         random_road = [pt["road_type"] == "iso8608" or self.hardware[p][1] is not None
                        for p, pt in enumerate(self.points)]  # fmt: skip
         tasks = []
-        for c, start in enumerate(range(0, total, chunk_roads)):
-            stop = min(start + chunk_roads, total)
+        for start in range(0, len(slots), chunk_roads):
+            part = slots[start:start + chunk_roads].tolist()
             calls: list[dict[str, Any]] = []
             cur: dict[str, Any] | None = None
-            for s in range(start, stop):
+            name = hashlib.sha256()
+            for s in part:
                 p = s // self.n_roads
                 r = self.road_index(s)
+                name.update(f"{point_keys[p]}:{r};".encode())
                 if (
                     cur is not None
                     and cur["key"] == keys[p]
@@ -553,7 +696,7 @@ class Study:
                     continue
                 cur = {"key": keys[p], "points": [p], "first_road": r, "n": 1}
                 calls.append(cur)
-            tasks.append({"chunk": c, "start": start, "stop": stop,
+            tasks.append({"chunk": name.hexdigest()[:16], "slots": part,
                           "calls": [self._call(cl) for cl in calls]})  # fmt: skip
         return tasks
 

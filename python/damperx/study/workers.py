@@ -1,7 +1,8 @@
 """What runs a chunk of a sweep, in-process or in a worker: plain dicts in (cars, controllers,
-road and hardware as the schema's sections, a profile as arrays), the metrics columns out. The
-validity warning is not given here but once by the driver, from its own thread. A chunk's
-columns come from the engine's rows as numpy arrays (no pandas)."""
+road and hardware as the schema's sections, a profile as arrays), the metrics columns out. No
+warning is given here (a worker's would be lost in a process, or repeated per call): the
+driver gives each once, from its own thread, naming the point. A chunk's columns come from
+the engine's rows as numpy arrays (no pandas)."""
 
 from __future__ import annotations
 
@@ -63,6 +64,7 @@ def _run_call(call: dict[str, Any], threads: int | None) -> Any:
         first_road=call["first_road"],
         actuator=None if act is None else Actuator(**act),
         sensor_noise=None if noise is None else SensorNoise(**noise),
+        warn=False,  # the sweep warns once, from its own thread, naming the point
     )
     return b
 
