@@ -16,7 +16,7 @@ from .errors import param_error
 from .labelled import Traces, batch_dataset
 from .run import CORNERS, Run, _warn_liftoff
 from .seeding import SeedLike
-from .spec import DEFAULT_SEAT, RECORDABLE, _int, batch_spec, divergence_text
+from .spec import DEFAULT_SEAT, RECORDABLE, _int, batch_spec, divergence_text, naming_dt
 from .summary import summary_table
 from .units import Units, units_of
 from .vehicle import Vehicle
@@ -153,7 +153,8 @@ class Batch:
                 f"road = {road} is invalid: expected "
                 f"{first}..{first + self.n_roads - 1}",
             )  # fmt: skip
-        data = _native.replay(self._spec, road - first)
+        with naming_dt(self._spec["dt"]):
+            data = _native.replay(self._spec, road - first)
         metrics = data.pop("metrics")
         diverged = data.pop("diverged")
         run = Run(data, dict(self.meta, road=road, road_index=road))
@@ -373,7 +374,8 @@ def _run_batch(
             bar.update(done - bar.n)
 
     try:
-        out = _native.batch(spec, threads, callback)
+        with naming_dt(spec["dt"]):
+            out = _native.batch(spec, threads, callback)
     finally:
         if bar is not None:
             bar.update(bar.total - bar.n) if bar.n < bar.total else None

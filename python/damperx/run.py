@@ -25,7 +25,7 @@ from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
 from .facts import CORNERS, DEFAULT_SEAT, STATE_NAMES
 from .labelled import attrs_of, dataset, state_units
 from .seeding import SeedLike
-from .spec import _expect, _int, batch_spec, divergence_text, hardware_spec
+from .spec import _expect, _int, batch_spec, divergence_text, hardware_spec, naming_dt
 from .vehicle import Vehicle
 
 __all__ = ["simulate", "Run", "STATE_NAMES", "CORNERS"]
@@ -204,11 +204,12 @@ class Run:
             ok = False
         if not ok:
             raise param_error("seat", f"seat = {seat!r} is invalid: expected (x, y), finite, in m")
-        out = dict(
-            _native.comfort_of_accels(
-                self.body_accel, float(self.meta["dt"]), pos, check_real("warmup", warmup)
+        with naming_dt(float(self.meta["dt"])):
+            out = dict(
+                _native.comfort_of_accels(
+                    self.body_accel, float(self.meta["dt"]), pos, check_real("warmup", warmup)
+                )
             )
-        )
         labels = _native.comfort_labels()
         level = out["comfort_level"]
         out["comfort"] = labels[int(level)] if np.isfinite(level) else ""
@@ -377,18 +378,19 @@ def simulate(
     init = None
     if initial_state is not None:
         init = np.ascontiguousarray(initial_state, dtype=np.float64).reshape(-1)
-    data = _native.simulate(
-        vehicle._to_native(),
-        controller._to_native(),
-        road._to_native(),
-        speed,
-        duration,
-        dt,
-        None if reference is None else reference._to_native(),
-        init,
-        hardware_spec(actuator, sensor_noise, noise_seed),
-        "rest" if start is None else start,
-    )
+    with naming_dt(dt):
+        data = _native.simulate(
+            vehicle._to_native(),
+            controller._to_native(),
+            road._to_native(),
+            speed,
+            duration,
+            dt,
+            None if reference is None else reference._to_native(),
+            init,
+            hardware_spec(actuator, sensor_noise, noise_seed),
+            "rest" if start is None else start,
+        )
     meta = {
         "vehicle": vehicle,
         "controller": controller,
@@ -436,7 +438,8 @@ def _random_road_run(
     spec, *_ = batch_spec(vehicle, controller, road, 1, seed, speed, duration, dt,
                            [], 1, 0.0, DEFAULT_SEAT, 1, road_index, actuator,
                            sensor_noise, noise_seed, start, 4)  # fmt: skip
-    data = _native.replay(spec, 0)
+    with naming_dt(spec["dt"]):
+        data = _native.replay(spec, 0)
     data.pop("metrics")
     diverged = divergence_text(data.pop("diverged"))
     if diverged:

@@ -6,8 +6,10 @@ Shared by :func:`damperx.simulate` (a random-road run is a one-road batch) and
 
 from __future__ import annotations
 
+import contextlib
+import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -23,7 +25,7 @@ from .units import current_name
 from .vehicle import Vehicle
 
 __all__ = ["DEFAULT_SEAT", "RECORDABLE", "hardware_spec", "batch_spec", "divergence_text",
-           "nonstationary_text", "dt_error"]  # fmt: skip
+           "nonstationary_text", "dt_error", "naming_dt"]  # fmt: skip
 
 
 _CONTROLLERS = (Passive, PD, LMFC, Skyhook, StateFeedback, LTIController)
@@ -167,12 +169,8 @@ def batch_spec(
         "decimate": decimate,
         "lanes": lanes,
     }
-    try:
+    with naming_dt(dt):  # the comfort filters' rate is 1/dt: the user gave dt
         notes = _native.check_batch(spec)
-    except ParameterError as e:
-        if e.parameter == "fs":  # the comfort filters' rate is 1/dt: the user gave dt
-            raise dt_error(dt, e) from None
-        raise
     spec["resolved_start"] = notes["start"]  # "rest", "stationary" or "mixed" (a sweep)
     spec["notes"] = notes
     if not warn:
@@ -216,13 +214,20 @@ def nonstationary_text(ns: dict[str, Any], duration: float, warmup: float, *,
     remedies = [damp]
     if start_remedy:
         remedies.append("a stationary start (start=None or 'stationary')")
-    remedies.append(f"a longer {warmup_name} (now {warmup:g} s)")
+    tau = ns["time_constant"]
+    if math.isfinite(tau):  # a mode that never decays outlasts any warm-up
+        remedies.append(f"a longer {warmup_name} (now {warmup:g} s)")
+        decay = f"decays with time constant {tau:.3g} s"
+    else:
+        decay = "does not decay (an infinite time constant)"
+    advice = remedies[0] if len(remedies) == 1 else (
+        f"{', '.join(remedies[:-1])} or {remedies[-1]}")  # fmt: skip
     return (
         f"the statistics may not be stationary: {ns['reason']}, and the slowest closed-loop "
-        f"mode, {mode} (eigenvalue {ns['re']:.3g} {ns['im']:+.3g}j rad/s, {freq}), decays "
-        f"with time constant {ns['time_constant']:.3g} s, so up to {100 * ns['share']:.0f} % "
-        f"of the mean squares over the {duration:g} s window after the {warmup:g} s warm-up "
-        f"may be start-up transient; remedies: {', '.join(remedies[:-1])} or {remedies[-1]}"
+        f"mode, {mode} (eigenvalue {ns['re']:.3g} {ns['im']:+.3g}j rad/s, {freq}), {decay}, "
+        f"so up to {100 * ns['share']:.0f} % of the mean squares over the {duration:g} s "
+        f"window after the {warmup:g} s warm-up may be start-up transient; "
+        f"{'remedies' if len(remedies) > 1 else 'remedy'}: {advice}"
     )
 
 
@@ -237,3 +242,15 @@ def dt_error(dt: float, e: ParameterError) -> ParameterError:
         f"and need {need}",
         type(e),
     )
+
+
+@contextlib.contextmanager
+def naming_dt(dt: float) -> Iterator[None]:
+    """Around an engine call given the step ``dt``: its refusal of the comfort filters' rate
+    ``fs = 1/dt`` names ``dt``, the argument the user gave (:func:`dt_error`)."""
+    try:
+        yield
+    except ParameterError as e:
+        if e.parameter == "fs":
+            raise dt_error(dt, e) from None
+        raise

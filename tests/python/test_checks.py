@@ -176,8 +176,12 @@ def test_sweep_refuses_unresolved_road_point_before_running():
     study = {"controller": {"type": "pd"}, "road": {"type": "sine", "wavelength": [20.0, 0.1]},
              "run": {"n_roads": 1, "duration": 0.5, "speed": 20.0}}  # fmt: skip
     with pytest.raises(damperx.ParameterError, match=r"at point 1") as exc:
-        damperx.sweep(study, progress=False)
+        damperx.sweep(study, progress=False, on_refused="error")
     assert exc.value.parameter == "run.dt"
+    # by default the point is recorded as refused, before any run, and the others run
+    res = damperx.sweep(study, progress=False)
+    assert res.summary["refused"].str.startswith("ParameterError (run.dt): ").tolist() == [
+        False, True]  # fmt: skip
 
 
 # ------------------------------------------------------------------------------------------
@@ -296,8 +300,9 @@ def test_sweep_refuses_unstable_point_naming_it():
              "road": {"type": "flat"}, "actuator": {"bandwidth": [20.0, 1.0]},
              "run": {"n_roads": 1, "duration": 0.5}}  # fmt: skip
     with pytest.raises(damperx.UnstableDesignError, match="at point 1") as exc:
-        damperx.sweep(study, progress=False)
+        damperx.sweep(study, progress=False, on_refused="error")
     assert exc.value.parameter == "controller"
+    assert list(damperx.Study(study).refused) == [1]  # recorded by default
     assert exc.value.mode is not None and exc.value.eigenvalue.real > 0
 
 

@@ -141,7 +141,9 @@ sys.meta_path.insert(0, _Block())
 STUDY = """
 [controller]
 type = "pd"
-kp = [-90.0, 20.0]
+kp = [20.0, 120.0]
+[actuator]
+bandwidth = 2.0
 [road]
 type = "iso8608"
 class = "D"
@@ -152,9 +154,10 @@ n_roads = 2
 
 
 def test_sweep_reports_refused_points_and_warns_without_source_location(tmp_path) -> None:
-    # compares with: the study's own refusal (kp = -90 is positive heave feedback beyond the
-    # springs) and the warning the Python API gives for the same rows (the paper car's linear
-    # tyres pull on class D), which the command line prints as one line, without a file:line
+    # compares with: the study's own refusal (kp = 120 behind a 2 Hz actuator lag makes the
+    # heave loop grow; test_sweep_studies checks the edge against an independent model) and
+    # the warning of the same rows (the paper car's linear tyres pull on class D), which the
+    # command line prints as one line, without a file:line
     (tmp_path / "s.toml").write_text(STUDY)
     r = _cli("sweep", "s.toml", "--store", "st", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -165,7 +168,7 @@ def test_sweep_reports_refused_points_and_warns_without_source_location(tmp_path
     assert any("ModelValidityWarning: the linear tyre pulls" in ln for ln in warn)
     assert ".py:" not in r.stderr and "warnings.warn" not in r.stderr
     study = damperx.read_study(tmp_path / "s.toml")
-    assert list(study.refused) == [0]
+    assert list(study.refused) == [1]
 
 
 def test_interrupted_sweep_says_what_is_stored_and_how_to_resume(tmp_path, monkeypatch, capsys):
@@ -177,7 +180,8 @@ def test_interrupted_sweep_says_what_is_stored_and_how_to_resume(tmp_path, monke
     from damperx.study import driver
 
     (tmp_path / "s.toml").write_text(
-        "[vehicle]\nms = [1300.0, 1500.0, 1700.0]\n[road]\ntype = 'sine'\n"
+        "[vehicle]\nms = [1300.0, 1500.0, 1700.0]\ncsf = 1500.0\ncsr = 1500.0\nct = 100.0\n"
+        "[road]\ntype = 'sine'\namplitude = 0.01\n"
         "[run]\nn_roads = 4\nduration = 0.5\nchunk_roads = 2\n"
     )
     monkeypatch.chdir(tmp_path)

@@ -37,3 +37,50 @@ def test_sigint_stops_a_long_batch_within_a_second():
     assert proc.returncode == 0, out
     assert "interrupted after" in out
     assert latency < 1.5, f"batch took {latency:.2f} s to stop after SIGINT"
+
+
+STUDY = """
+[vehicle]
+ms = [1300.0, 1500.0, 1700.0, 1900.0]
+csf = 1500.0
+csr = 1500.0
+ct = 100.0
+[road]
+type = "iso8608"
+class = "C"
+[run]
+duration = 20.0
+n_roads = 32
+chunk_roads = 8
+"""
+
+
+def test_ctrl_c_of_a_sweep_on_workers_says_what_is_stored(tmp_path):
+    # Ctrl-C of `damperx sweep --workers 2` once its first chunk is stored: the workers ignore
+    # the signal (no traceback of theirs), the command exits 130 and says how many chunks its
+    # store holds (compared with the chunk files there) and the command that resumes it.
+    import os
+
+    import damperx
+
+    (tmp_path / "s.toml").write_text(STUDY)
+    rows = tmp_path / "st" / "rows"
+    args = ["sweep", "s.toml", "--store", "st", "--workers", "2"]
+    proc = subprocess.Popen([sys.executable, "-m", "damperx.cli", *args], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, DAMPERX_NO_PROGRESS="1"))  # fmt: skip
+    t0 = time.time()
+    while time.time() - t0 < 120 and not (rows.is_dir() and any(rows.glob("chunk-*.parquet"))):
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    stored = len(list(rows.glob("chunk-*.parquet")))
+    assert proc.returncode == 130, (out, err)
+    assert 1 <= stored < 16, "the interrupt must land mid-sweep"
+    assert err.strip() == (
+        f"damperx sweep: interrupted: {stored} of 16 chunks ({8 * stored} of 128 runs) are "
+        "stored in 'st'; run the same sweep with the same store again to resume (only the "
+        f"missing runs are computed) (damperx {' '.join(args)})"
+    ), err
+    kept, _ = damperx.load(tmp_path / "st", partial=True)
+    assert len(kept) == 8 * stored

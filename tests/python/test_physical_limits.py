@@ -428,7 +428,8 @@ def test_linear_tyre_liftoff_is_the_time_it_pulls_and_warns() -> None:
     row, corner = np.unravel_index(np.argmax(linear), linear.shape)
     worst, road = linear[row, corner], [0, 2][row]
     assert f"liftoff_fraction_{damperx.CORNERS[corner]} = {worst:.3g} on road {road}" in msg, msg
-    assert 'tyre="unilateral"' in msg and "csf" in msg and "ct" in msg
+    # the remedies that apply to that car: its dampers csf, csr are there, ct is not
+    assert 'tyre="unilateral"' in msg and "passive dampers (ct, now 0)" in msg and "csf" not in msg
     run = b.replay(0)
     pulls = airborne_of(car, run.tyre_load)
     np.testing.assert_array_equal(frac.loc[0].to_numpy(), pulls.mean(axis=0))
@@ -599,6 +600,9 @@ def test_a_study_with_a_stop_too_stiff_names_the_vehicle_key() -> None:
              "controller": {"type": "pd"}, "road": {"type": "flat"},
              "run": {"n_roads": 1, "duration": 0.1}}  # fmt: skip
     with pytest.raises(damperx.ParameterError) as e:
-        damperx.Study(study)
+        damperx.Study({**study, "run": {**study["run"], "on_refused": "error"}})
     assert e.value.parameter == "vehicle.bump_stop_stiffness", str(e.value)
     assert "point 1" in str(e.value)
+    # recorded by default (issue 26): the point is refused alone, naming the key
+    refused = damperx.Study(study).refused
+    assert list(refused) == [1] and "(vehicle.bump_stop_stiffness)" in refused[1]

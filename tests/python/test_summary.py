@@ -218,14 +218,14 @@ def test_compare_entry_errors_and_names():
 
 def test_compare_warning_names_the_entry():
     # compares with: the warning damperx.batch gives for the same entry, which compare() must
-    # say again with the entry's name (the paper's undamped car pulls its tyres on class D)
+    # say again with the entry's name (the paper's undamped car pulls its tyres, the damped
+    # one does not)
     paper = damperx.Vehicle()
-    road = damperx.ISO8608Road("D")
     with pytest.warns(damperx.ModelValidityWarning) as alone:
-        damperx.batch(paper, damperx.Passive(), road, n_roads=2, seed=1, **KW)
+        damperx.batch(paper, LMFC, ROAD, n_roads=2, seed=1, **KW)
     with pytest.warns(damperx.ModelValidityWarning) as rec:
-        damperx.compare({"damped": LMFC, "paper car": (paper, damperx.Passive())}, CAR, road,
-                        n_roads=2, seed=1, **KW)  # fmt: skip
+        damperx.compare({"damped": LMFC, "paper car": (paper, LMFC)}, CAR, ROAD, n_roads=2,
+                        seed=1, **KW)  # fmt: skip
     msgs = [str(w.message) for w in rec if w.category is damperx.ModelValidityWarning]
     assert msgs == [f"entry 'paper car': {alone[0].message}"], msgs
 
