@@ -113,3 +113,18 @@ def test_a_step_too_coarse_for_the_comfort_filters_names_dt():
     with pytest.raises(dx.ParameterError) as e:
         dx.comfort.apply([0.0, 1.0, 0.0], 200.0, "Wk")
     assert e.value.parameter == "fs"
+
+
+def test_a_sweep_past_a_measured_profile_names_the_point(tmp_path):
+    # compares with: the distance the point's front wheels drive (speed x (warm-up +
+    # duration) = 25 m/s x 3 s = 75 m) against the profile's 50 m; the remedy is the study's key
+    x = [0.0, 25.0, 50.0]
+    (tmp_path / "road.csv").write_text("x,left,right\n" + "".join(f"{v},0,0\n" for v in x))
+    study = {"vehicle": DAMPED, "road": {"type": "profile", "file": str(tmp_path / "road.csv")},
+             "run": {"speed": [10.0, 25.0], "duration": 3.0, "n_roads": 1}}  # fmt: skip
+    msgs = _messages(dx.RoadExtentWarning, lambda: dx.sweep(study, progress=False))
+    assert msgs == ["point 1 (speed = 25.0): the run drives the front wheels to 75 m but the "
+                    'profile ends at 50 m: the road is 0 beyond it; road.outside = "zero" '
+                    "accepts this silently"], msgs
+    quiet = {**study, "road": {**study["road"], "outside": "zero"}}
+    assert _messages(dx.RoadExtentWarning, lambda: dx.sweep(quiet, progress=False)) == []

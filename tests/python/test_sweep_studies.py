@@ -241,3 +241,16 @@ def test_a_study_that_changes_a_stored_point_is_refused_by_name(tmp_path):
     # the store is untouched by the refusals
     rows, _ = dx.load(store)
     assert len(rows) == 8 and sorted(rows.ms.unique()) == [1300.0, 1600.0]
+
+
+def test_a_store_of_the_former_format_is_refused_by_name(tmp_path):
+    # a damperx-sweep/1 store numbered its chunks by position: its rows cannot be matched to
+    # points, so it is refused (not silently recomputed or mixed)
+    import json
+
+    store = tmp_path / "old"
+    (store / "rows").mkdir(parents=True)
+    (store / "manifest.json").write_text(json.dumps({"format": "damperx-sweep/1"}))
+    with pytest.raises(dx.StoreMismatchError, match="older damperx"):
+        dx.sweep({"road": {"type": "sine"}, "run": {"n_roads": 1, "duration": 0.1}},
+                 store=store, progress=False)  # fmt: skip

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..batch import warn_if_tyre_pulls
 from ..errors import NonStationaryWarning, param_error
-from ..roads import RoadExtentWarning
+from ..roads import ProfileRoad, RoadExtentWarning
 from ..seeding import master_seed
 from ..spec import batch_spec, nonstationary_text
 from . import store as _store
@@ -271,10 +271,10 @@ def sweep(
             keyed=True,
         )
     task_threads = threads if threads is not None else (1 if executor is not None else None)
-    _warn_notes(study)
 
     st = _store.Store.open(store, study) if store is not None else None
     try:
+        _warn_notes(study)
         chunk = study.chunk_roads or (st.chunk_roads if st else None) or study.auto_chunk_roads()
         if st is not None:
             st.begin(chunk)
@@ -366,6 +366,19 @@ def _warn_notes(study: Study) -> None:
                                       warmup_name="run.warmup")  # fmt: skip
             warnings.warn(f"{_point_name(study, worst[0])}: {text}", NonStationaryWarning,
                           stacklevel=3)  # fmt: skip
+        road = study.objects[pts[0]][2]
+        if isinstance(road, ProfileRoad) and road.outside == "warn":  # as batch() warns it
+            pt = study.points[pts[0]]
+            far = max(pts, key=lambda p: study.points[p]["speed"])
+            drive = study.points[far]["speed"] * (pt["warmup"] + pt["duration"])
+            if drive > float(road.x[-1]):
+                warnings.warn(
+                    f"{_point_name(study, far)}: the run drives the front wheels to {drive:g} m "
+                    f"but the profile ends at {float(road.x[-1]):g} m: the road is 0 beyond it; "
+                    'road.outside = "zero" accepts this silently',
+                    RoadExtentWarning,
+                    stacklevel=3,
+                )
         if "road_length" in found and found["distance"] > found["road_length"]:
             far = max(pts, key=lambda p: study.points[p]["speed"])
             need = math.ceil(found["distance"])

@@ -250,10 +250,11 @@ def config_help() -> str:
     for head, text in rows:
         lines += textwrap.wrap(text, 96, initial_indent=f"  {head:<16}",
                                subsequent_indent=" " * 20)  # fmt: skip
-    lines += ["", "A store grows: re-run with more axis values, points or roads (same seed, "
-              "duration, step ...) and only the new runs are computed; a study that changes "
-              "a stored point is refused, naming the keys.",
-              "damperx sweep --example prints a commented study."]
+    lines += ["", *textwrap.wrap(
+        "A store grows: re-run it with more axis values, points or roads (same seed, duration, "
+        "step ...) and only the new runs are computed; a study that changes or drops a stored "
+        "point is refused, naming the keys.", 96),
+        "damperx sweep --example prints a commented study."]  # fmt: skip
     return "\n".join(lines)
 
 

@@ -209,6 +209,9 @@ class Store:
             diffs.append(f"engine build: {man.get('engine')} in the store, {_engine()} now")
         if man.get("sampler") and study.sampler and man["sampler"] != study.sampler:
             diffs.append(f"sampler: {man['sampler']!r} in the store, {study.sampler!r} now")
+        if not os.path.exists(self.points_path):
+            raise _mismatch(self.path, ["points.parquet: missing (the store's points are "
+                                        "unknown, so its rows cannot be matched)"])  # fmt: skip
         lost = self._lost_points(pq.read_table(self.points_path), int(man["n_roads"]))
         if lost:
             config_diffs = [d for d in _diff(man.get("config"), study.config)
