@@ -47,8 +47,12 @@ def _quiet_worker() -> None:
 def _worker_pool(n: int) -> ProcessPoolExecutor:
     """``n`` local worker processes (see the module docs)."""
     method = next(m for m in _START_METHODS if m in multiprocessing.get_all_start_methods())
-    return ProcessPoolExecutor(n, mp_context=multiprocessing.get_context(method),
-                               initializer=_quiet_worker)  # fmt: skip
+    ctx = multiprocessing.get_context(method)
+    if method == "forkserver":
+        # the server imports damperx once (an import runs no engine thread), so each worker
+        # forked from it starts without importing it again
+        ctx.set_forkserver_preload(["damperx.study.workers"])
+    return ProcessPoolExecutor(n, mp_context=ctx, initializer=_quiet_worker)
 
 
 def _reproduce(args: argparse.Namespace) -> int:

@@ -42,8 +42,6 @@ import math
 from typing import Any
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
 
 from .controllers import LTI_MAX_ORDER, LTIController
 from .errors import check_real
@@ -74,6 +72,11 @@ def pade(tau: float, order: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _filter(tau: float, order: int, bandwidth: float) -> tuple[np.ndarray, ...]:
     """State-space (A, B, C, D) of LP(s) Pade_N(s tau), balanced (scipy.linalg.matrix_balance)."""
+    # scipy where a filter is made: scipy.signal takes seconds to import, which every
+    # `import damperx` (each sweep worker's) would pay
+    import scipy.linalg
+    import scipy.signal
+
     w = 2 * np.pi * bandwidth
     num, den = pade(tau, order)
     lp_den = np.array([1.0, math.sqrt(2.0) * w, w * w])

@@ -10,6 +10,7 @@ timeout, so a hang fails the test instead of eating the CI budget.
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import textwrap
@@ -41,6 +42,20 @@ seed = 5
 TIMEOUT = 240
 
 
+def _run(args: list[str], **kw: object) -> subprocess.CompletedProcess:
+    """``args`` in a session of its own: on a timeout (a hang) the whole session, worker
+    processes included, is killed and the test fails."""
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True, **kw)  # fmt: skip
+    try:
+        out, err = proc.communicate(timeout=TIMEOUT)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        pytest.fail(f"{' '.join(args[:4])} ... hung for {TIMEOUT} s")
+    return subprocess.CompletedProcess(args, proc.returncode, out, err)
+
+
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory):
     """The reference: the study run serially in this process."""
@@ -59,21 +74,18 @@ def test_cli_workers_equal_the_serial_run(tmp_path, serial, workers, chunk) -> N
     cfg = tmp_path / "study.toml"
     cfg.write_text(TOML + (f"chunk_roads = {chunk}\n" if chunk else ""))
     store = tmp_path / "store"
-    r = subprocess.run(
-        [sys.executable, "-m", "damperx.cli", "sweep", str(cfg), "--store", str(store),
-         "--workers", str(workers)],
-        capture_output=True, text=True, timeout=TIMEOUT,
-        env=dict(os.environ, DAMPERX_NO_PROGRESS="1"),
-    )  # fmt: skip
+    r = _run([sys.executable, "-m", "damperx.cli", "sweep", str(cfg), "--store", str(store),
+              "--workers", str(workers)], env=dict(os.environ, DAMPERX_NO_PROGRESS="1"))  # fmt: skip
     assert r.returncode == 0, r.stderr
     rows, summary = dx.load(store)
     pd.testing.assert_frame_equal(rows, serial.rows, check_exact=True)
     pd.testing.assert_frame_equal(summary, serial.summary, check_exact=True)
 
 
-#: Run in a fresh interpreter: the parent first uses the engine's thread pools (a serial sweep
-#: on two threads and on one), then sweeps on a process pool of the given start method, with
-#: one engine thread per task and with two (the children's own pools).
+#: Run in a fresh interpreter: the parent sweeps serially, then on a process pool of the given
+#: start method. Forked workers inherit the parent's memory: for them the parent first uses
+#: the engine's thread pools (a serial sweep on two threads and on one), and the pool sweeps
+#: with one engine thread per task and with two (the children's own pools).
 SCRIPT = textwrap.dedent("""
     import multiprocessing, sys, warnings
     from concurrent.futures import ProcessPoolExecutor
@@ -81,13 +93,14 @@ SCRIPT = textwrap.dedent("""
     import damperx as dx
 
     warnings.simplefilter("ignore", dx.ModelValidityWarning)
+    method = sys.argv[1]
     study = dx.read_study(sys.argv[2])
     ref = dx.sweep(study, threads=2, progress=False)
-    one = dx.sweep(study, threads=1, progress=False)
-    pd.testing.assert_frame_equal(one.rows, ref.rows, check_exact=True)
-    ctx = multiprocessing.get_context(sys.argv[1])
-    with ProcessPoolExecutor(2, mp_context=ctx) as pool:
-        for threads in (None, 2):
+    if method == "fork":
+        one = dx.sweep(study, threads=1, progress=False)
+        pd.testing.assert_frame_equal(one.rows, ref.rows, check_exact=True)
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context(method)) as pool:
+        for threads in (None, 2) if method == "fork" else (None,):
             got = dx.sweep(study, executor=pool, threads=threads, progress=False)
             pd.testing.assert_frame_equal(got.rows, ref.rows, check_exact=True)
             pd.testing.assert_frame_equal(got.summary, ref.summary, check_exact=True)
@@ -102,7 +115,6 @@ def test_process_pool_of_each_start_method_equals_the_serial_run(tmp_path, metho
         pytest.skip(f"no {method} on this platform")
     cfg = tmp_path / "study.toml"
     cfg.write_text(TOML + "chunk_roads = 10\n")
-    r = subprocess.run([sys.executable, "-c", SCRIPT, method, str(cfg)], capture_output=True,
-                       text=True, timeout=TIMEOUT)  # fmt: skip
+    r = _run([sys.executable, "-c", SCRIPT, method, str(cfg)])
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "identical"
