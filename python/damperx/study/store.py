@@ -460,6 +460,10 @@ def assemble(points: Any, n_roads: int, chunks: list[Any], partial: bool, path: 
         if ok.any():
             tables.append(t)
             slot_parts.append(np.where(ok, p * n_roads + j, -1))
+    # in slot order (chunk files are named by content, results arrive in any order), so the
+    # usual complete table is the chunks side by side, with no copy
+    order = sorted(range(len(tables)), key=lambda i: int(slot_parts[i][slot_parts[i] >= 0][0]))
+    tables, slot_parts = [tables[i] for i in order], [slot_parts[i] for i in order]
     # first come, first kept: the same run stored twice has the same bits
     slot_of_row = np.concatenate(slot_parts) if slot_parts else np.zeros(0, np.int64)
     want = np.flatnonzero(np.repeat(refused, n_roads))  # the refused points' slots
