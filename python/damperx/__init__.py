@@ -106,8 +106,8 @@ __all__ = [
 ]
 from . import study
 from .study import (
-    OptimizeResult, Study, StoreIncompleteError, StoreMismatchError, SweepResult, evaluate, load,
-    optimize, pareto, read_study, sweep,
+    OptimizeResult, Study, StoreIncompleteError, StoreMismatchError, SweepInterrupted,
+    SweepResult, evaluate, load, optimize, pareto, read_study, sweep,
 )  # fmt: skip
 
 __all__ += [
@@ -115,6 +115,7 @@ __all__ += [
     "sweep",
     "Study",
     "SweepResult",
+    "SweepInterrupted",
     "read_study",
     "load",
     "StoreMismatchError",
