@@ -241,7 +241,9 @@ def test_iri_closed_forms():
 def test_iri_of_generated_roads_equals_the_spectral_integral():
     # compares with: the Gaussian-process formula E|r| = sqrt(2/pi) sigma_r, sigma_r^2 the
     # integral over ISO 8608's band of |H(2 pi v n)|^2 (2 pi n)^2 Gd(n) sinc^2(0.25 n), H the
-    # exact response above; the mean of 6 roads of 600 m (sampling scatter ~2 % each)
+    # exact response above; the mean of 6 roads of 600 m. One road's IRI scatters by ~2.7 %
+    # (the findings' 200 roads of 400 m: 3.3 %, scaled to 600 m), so the mean of 6 has a
+    # standard error of ~1.1 % and 3.5 % is about 3 standard errors (was 6 %, ~6).
     x, tracks = _engine_roads("C", 6, seed=21)
     got = np.mean([iri(x, z) for z in tracks])
     n = np.logspace(np.log10(0.011), np.log10(2.83), 3000)
@@ -249,7 +251,7 @@ def test_iri_of_generated_roads_equals_the_spectral_integral():
     h2 = np.array([abs(_h(2 * np.pi * V80 * nn)) ** 2 for nn in n])
     var = np.trapezoid(h2 * (2 * np.pi * n) ** 2 * gd * np.sinc(0.25 * n) ** 2, n)
     want = 1000.0 * np.sqrt(2 / np.pi) * np.sqrt(var)
-    assert got == pytest.approx(want, rel=0.06)
+    assert got == pytest.approx(want, rel=0.035)
 
 
 def test_iri_bad_input_named():
