@@ -64,7 +64,11 @@ class Finding:
     def text(self) -> str:
         """The number as the docs print it: ``value`` or ``value ± se``."""
         v = format(self.value, self.fmt)
-        return v if self.se is None else f"{v} ± {format(self.se, self.fmt)}"
+        if self.se is None or (self.se == 0.0 and self.value == 0.0):  # exact, or 0 on every road
+            return v
+        # the error to one significant figure where the value's format would round it to 0
+        se = format(self.se, self.fmt)
+        return f"{v} ± {se if float(se) != 0.0 else format(self.se, '.1g')}"
 
 
 @dataclass
@@ -318,7 +322,7 @@ def lqg(n_roads: int, seed: int, stored: dict[str, Finding] | None = None) -> di
         for col, label, unit, fmt, scale in LQG_COLUMNS:
             out[f"{k}.{col}"] = mean(vals[col], unit, fmt, f"{label}, {k}", scale=scale)
         if k == "LQG":
-            out["LQG.liftoff"] = mean(_corners(m, "liftoff_fraction").mean(axis=1), "%", ".1f",
+            out["LQG.liftoff"] = mean(_corners(m, "liftoff_fraction").mean(axis=1), "%", ".2f",
                                       "share of time a tyre pulls, LQG", scale=100.0)  # fmt: skip
     return out
 
@@ -392,14 +396,16 @@ def _lmfc(g: dict[str, float]) -> Any:
 
 
 def _opt_table(f: dict[str, Finding]) -> str:
-    lines = ["| car, force limit | gains kp, kd, am, km | seat a_w (m/s^2) | change | peak force (N) | "
-             "peak travel (mm) |", "|---|---|---:|---:|---:|---:|"]  # fmt: skip
+    lines = ["| car, force limit | gains | kp, kd, am, km | seat a_w (m/s^2) | change | peak force (N) | "
+             "peak travel (mm) |", "|---|---|---|---:|---:|---:|---:|"]  # fmt: skip
     for case in OPT_CASES:
         for which in ("paper", "optimum"):
             k = f"{case}.{which}"
             gains = ", ".join(f[f"{k}.{g}"].text() for g in PAPER_GAINS)
             ch = "" if which == "paper" else f[f"{case}.change"].text() + " %"
-            lines.append(f"| {case.replace('_', ', ')} N, {which} | {gains} | {f[k + '.seat_aw'].text()} | {ch} "
+            car, limit = case.split("_")
+            lines.append(f"| {car} car, {limit} N | {'Table 2' if which == 'paper' else which} | {gains} | "
+                         f"{f[k + '.seat_aw'].text()} | {ch} "
                          f"| {f[k + '.force_peak'].text()} | {f[k + '.travel_peak'].text()} |")  # fmt: skip
     return "\n".join(lines)
 
@@ -419,7 +425,8 @@ def optimisation(n_roads: int, seed: int, stored: dict[str, Finding] | None = No
         if stored is None:
             best = _optimum(car, max_force, max_travel)
         else:  # a held-out check evaluates the stated optimum; it does not search again
-            best = {g: stored[f"{case}.optimum.{g}"].value for g in PAPER_GAINS}
+            head = f"{case}.optimum."
+            best = {k[len(head):]: f.value for k, f in stored.items() if k.startswith(head) and not f.recheck}
         metrics = {}
         for which, g in (("paper", PAPER_GAINS), ("optimum", best)):
             for name, v in g.items():
@@ -462,7 +469,7 @@ def guide(n_roads: int, seed: int, stored: dict[str, Finding] | None = None) -> 
 
 
 INLINE = re.compile(r"<!--f:([\w.]+)-->(.*?)<!--/f-->", re.S)
-TABLE = re.compile(r"(<!--f-table:(\w+)-->\n)(.*?)(\n<!--/f-table-->)", re.S)
+TABLE = re.compile(r"(<!--f-table:(\w+)-->\n)(.*?)(<!--/f-table-->)", re.S)
 
 
 def docs() -> list[Path]:
@@ -518,7 +525,7 @@ def render(text: str, results: dict[str, dict[str, Finding]], where: str = "") -
         sec = next((s for s in SECTIONS.values() if name in s.tables), None)
         if sec is None:
             raise KeyError(f"{where}: no findings table {name!r}")
-        return m.group(1) + sec.tables[name](results[sec.name]) + m.group(4)
+        return m.group(1) + sec.tables[name](results[sec.name]) + "\n" + m.group(4)
 
     return TABLE.sub(table, INLINE.sub(inline, text))
 
@@ -544,7 +551,7 @@ def main(argv: list[str] | None = None) -> int:
         for name in a.only or SECTIONS:
             print(f"computing {name} ...", file=sys.stderr, flush=True)
             results[name] = compute(name)
-        save({k: results[k] for k in SECTIONS if k in results})
+            save({k: results[k] for k in SECTIONS if k in results})  # each section as it ends
     results = load()
     for p in docs():
         new = render(p.read_text(), results, p.name)
