@@ -8,9 +8,10 @@ Ctrl-C exits with 130; an interrupted sweep says how many chunks its store holds
 resume.
 
 ``--workers N`` runs chunks in N local processes started by ``forkserver`` where the platform
-has it (else ``spawn``): each worker is a fresh interpreter, so nothing of the parent's
-threads or locks is carried into it, and Ctrl-C reaches the parent alone (the workers finish
-their chunk and exit).
+has it (else ``spawn``): each worker comes from a fresh interpreter (the fork server, which
+imported damperx and ran nothing), so no thread, lock or buffer of the parent's is carried
+into it (the engine is safe to fork as well: it keeps its thread pools per process), and
+Ctrl-C reaches the parent alone (the workers finish their chunk and exit).
 """
 
 from __future__ import annotations
