@@ -73,9 +73,9 @@ def test_example_is_the_readme_study_and_parses() -> None:
 
     study = damperx.Study(tomllib.loads(r.stdout))
     assert study.n_points > 1
-    readme = (ROOT / "README.md").read_text()
-    blocks = re.findall(r"```toml\n(.*?)```", readme, flags=re.S)
-    assert r.stdout in blocks, "the README's study TOML is not `damperx sweep --example`"
+    studies = (ROOT / "docs" / "studies.md").read_text()
+    blocks = re.findall(r"```toml\n(.*?)```", studies, flags=re.S)
+    assert r.stdout in blocks, "docs/studies.md's study TOML is not `damperx sweep --example`"
 
 
 @pytest.mark.parametrize(

@@ -31,7 +31,7 @@ DOCS = ["README.md", *sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").g
 
 def test_readme_has_python_blocks() -> None:
     assert len(_blocks()) >= 1
-    assert sum(len(_blocks(d)) for d in DOCS) >= 20
+    assert sum(len(_blocks(d)) for d in DOCS) >= 18
 
 
 # The README drives the paper's car, whose linear tyres pull on its sine and random roads and

@@ -188,14 +188,13 @@ def test_warnings_name_the_slow_mode_and_the_road_extent():
     mode) and a run longer than the road."""
     road = damperx.ISO8608Road("C")
     # the default start of an undamped car is rest: its statistics are a start-up transient
-    with pytest.warns(damperx.NonStationaryWarning, match=r"time constant") as w:
+    with pytest.warns(damperx.NonStationaryWarning, match=r"infinite time constant") as w:
         b = damperx.batch(damperx.Vehicle(), damperx.Passive(), road, n_roads=2, duration=1.0,
                           progress=False)  # fmt: skip
     assert b.meta["start"] == "rest"
     msg = str(w[0].message)
     assert "it starts at rest" in msg, msg
-    tau = re.search(r"decays with time constant (\S+) s", msg)
-    assert tau is not None and float(tau.group(1)) > 1e6, msg
+    assert "does not decay (an infinite time constant)" in msg, msg
     # an undamped mode's transient never decays: all of the window may be transient
     assert "up to 100 % of the mean squares over the 1 s window after the 1 s warm-up" in msg
     # saturation makes the loop non-linear: the paper's slow warp mode (~111 s) is named
