@@ -865,6 +865,7 @@ impl Batch {
         out: &mut BatchOutput,
         progress: &AtomicUsize,
         cancel: &AtomicBool,
+        here: bool,
     ) -> Result<()> {
         let l = T::LANES;
         let groups = out
@@ -877,22 +878,22 @@ impl Batch {
             divergence,
             traces,
         };
-        if self.n_roads <= l {
-            // One lane group: run it on this thread, without waking (or waiting for) the pool.
+        let n = self.n_roads;
+        if here || n <= l {
+            // One lane group, or one thread asked for: the groups in road order on this
+            // thread, without waking (or waiting for) any pool.
             let mut scratch = self.scratch()?;
-            for g in groups {
-                self.run_group::<T>(
-                    0..self.n_roads,
-                    &mut scratch,
-                    Some(cancel),
-                    None,
-                    group_out(g),
-                )?;
+            for (g, slots) in groups.enumerate() {
+                if cancel.load(Ordering::Relaxed) {
+                    return Err(Error::Cancelled);
+                }
+                let ids = g * l..(g * l + l).min(n);
+                let count = ids.len();
+                self.run_group::<T>(ids, &mut scratch, Some(cancel), None, group_out(slots))?;
+                progress.fetch_add(count, Ordering::Relaxed);
             }
-            progress.fetch_add(self.n_roads, Ordering::Relaxed);
             return Ok(());
         }
-        let n = self.n_roads;
         let per_group: Vec<Result<()>> = groups
             .collect::<Vec<_>>()
             .into_par_iter()
@@ -918,6 +919,16 @@ impl Batch {
     /// Runs the whole batch on the current rayon pool. `progress` counts finished roads;
     /// setting `cancel` stops it within one lane group's 256 steps.
     pub fn run(&self, progress: &AtomicUsize, cancel: &AtomicBool) -> Result<BatchOutput> {
+        self.run_in(progress, cancel, false)
+    }
+
+    /// [`Batch::run`] on the calling thread alone (`here`), or on the current rayon pool.
+    fn run_in(
+        &self,
+        progress: &AtomicUsize,
+        cancel: &AtomicBool,
+        here: bool,
+    ) -> Result<BatchOutput> {
         self.validate()?;
         // The lane type of (lanes, SIMD path): results are the same bits on every path.
         use crate::simd::Simd;
@@ -946,16 +957,16 @@ impl Batch {
         };
         let o = &mut out;
         match (lanes, simd) {
-            (1, _) => self.run_lanes::<f64>(o, progress, cancel)?,
+            (1, _) => self.run_lanes::<f64>(o, progress, cancel, here)?,
             #[cfg(target_arch = "x86_64")]
             (4, Simd::Avx2 | Simd::Avx512) | (8, Simd::Avx2) => {
-                self.run_lanes::<Avx2x4>(o, progress, cancel)?
+                self.run_lanes::<Avx2x4>(o, progress, cancel, here)?
             }
             #[cfg(target_arch = "x86_64")]
-            (8, Simd::Avx512) => self.run_lanes::<Avx512x8>(o, progress, cancel)?,
+            (8, Simd::Avx512) => self.run_lanes::<Avx512x8>(o, progress, cancel, here)?,
             #[cfg(not(target_arch = "x86_64"))]
-            (4 | 8, _) => self.run_lanes::<crate::lanes::f64x4>(o, progress, cancel)?,
-            _ => self.run_lanes::<f64x2>(o, progress, cancel)?,
+            (4 | 8, _) => self.run_lanes::<crate::lanes::f64x4>(o, progress, cancel, here)?,
+            _ => self.run_lanes::<f64x2>(o, progress, cancel, here)?,
         };
         Ok(out)
     }
@@ -985,7 +996,14 @@ impl Batch {
     }
 }
 
-/// Runs `batch` on a rayon pool of `threads` threads (all cores when `None`).
+/// Runs `batch` on a rayon pool of `threads` threads (all cores, or `RAYON_NUM_THREADS`, when
+/// `None`); one thread is the calling thread itself.
+///
+/// Safe in a forked child (a `fork`-started process pool): a child inherits a parent's pools
+/// without their threads, and waiting on one would hang, so pools are kept per process id and
+/// rayon's global pool is never used. One thread asks for no pool at all. (The engine's memo
+/// caches and kept roads are plain data, valid in the child; their locks are held only inside
+/// a call, so a fork from a thread not inside a batch finds them free.)
 pub fn run_on_threads(
     batch: &Batch,
     threads: Option<usize>,
@@ -993,37 +1011,29 @@ pub fn run_on_threads(
     cancel: &AtomicBool,
 ) -> Result<BatchOutput> {
     match threads {
-        None => batch.run(progress, cancel),
         Some(0) => Err(Error::invalid("threads", 0, "None or an integer >= 1")),
-        // One lane group runs on the calling thread whatever the pool (see run_lanes).
-        Some(_) if batch.n_roads <= batch.lanes => batch.run(progress, cancel),
-        Some(n) => {
-            // One pool per thread count for the process: building one costs a thread spawn
-            // per worker, which a small batch would pay on every call.
-            type Pools = Vec<(usize, std::sync::Arc<rayon::ThreadPool>)>;
-            static POOLS: Mutex<Pools> = Mutex::new(Vec::new());
-            let pool = {
-                let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
-                match pools.iter().find(|(k, _)| *k == n) {
-                    Some((_, p)) => p.clone(),
-                    None => {
-                        let p = rayon::ThreadPoolBuilder::new()
-                            .num_threads(n)
-                            .build()
-                            .map_err(|e| {
-                                Error::invalid(
-                                    "threads",
-                                    n,
-                                    format!("a pool rayon can build ({e})"),
-                                )
-                            })?;
-                        let p = std::sync::Arc::new(p);
-                        pools.push((n, p.clone()));
-                        p
-                    }
-                }
-            };
-            pool.install(|| batch.run(progress, cancel))
-        }
+        Some(1) => batch.run_in(progress, cancel, true),
+        n => pool(n.unwrap_or(0))?.install(|| batch.run_in(progress, cancel, false)),
     }
+}
+
+/// This process's rayon pool of `n` threads (0: rayon's default count), built on first use.
+/// One pool per (process, thread count): building one costs a thread spawn per worker, which a
+/// small batch would pay on every call. A parent's pools stay in the list, never used or
+/// dropped, in a forked child (their threads do not exist there).
+fn pool(n: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
+    type Pools = Vec<(u32, usize, std::sync::Arc<rayon::ThreadPool>)>;
+    static POOLS: Mutex<Pools> = Mutex::new(Vec::new());
+    let pid = std::process::id();
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, _, p)) = pools.iter().find(|(id, k, _)| *id == pid && *k == n) {
+        return Ok(p.clone());
+    }
+    let p = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map_err(|e| Error::invalid("threads", n, format!("a pool rayon can build ({e})")))?;
+    let p = std::sync::Arc::new(p);
+    pools.push((pid, n, p.clone()));
+    Ok(p)
 }

@@ -80,6 +80,23 @@ fn one_and_two_threads_bit_identical() {
 }
 
 #[test]
+fn one_thread_runs_on_the_calling_thread_with_the_pools_bits() {
+    // Compared with: the run on a two-thread pool. One thread asks for no pool (the lane
+    // groups in order on the calling thread: nothing a forked child could wait on), the
+    // default count for this process's own pool; neither may move a bit.
+    let b = small_batch(); // 11 roads: more than one lane group on every path
+    let two = run(&b, 2);
+    for threads in [Some(1), None] {
+        let out = run_on_threads(&b, threads, &AtomicUsize::new(0), &AtomicBool::new(false));
+        assert_rows_identical(&two.metrics, &out.unwrap().metrics, &format!("{threads:?}"));
+    }
+    let progress = AtomicUsize::new(0);
+    let r = run_on_threads(&b, Some(1), &progress, &AtomicBool::new(true));
+    assert_eq!(r, Err(Error::Cancelled));
+    assert_eq!(progress.load(std::sync::atomic::Ordering::Relaxed), 0);
+}
+
+#[test]
 fn lane_widths_bit_identical() {
     let mut b = small_batch();
     let eight = run(&b, 2);
