@@ -383,17 +383,17 @@ def _read_chunks(paths: list[str]) -> list[Any]:
     return out
 
 
-def points_table(study: Study) -> Any:
-    """The Arrow table of a study's points: id, key, first road, refusal, parameters."""
+def points_table(study: Study, keys: bool = True) -> Any:
+    """The Arrow table of a study's points: id, key (unless not ``keys``), first road,
+    refusal, parameters."""
     import pyarrow as pa
 
     n = study.n_points
-    cols: dict[str, Any] = {
-        "point": pa.array(np.arange(n, dtype=np.int64)),
-        _KEY: pa.array(study.point_keys, pa.string()),
-        "first_road": pa.array(np.array([study.first_road(p) for p in range(n)], np.int64)),
-        "refused": pa.array([study.refused.get(p, "") for p in range(n)], pa.string()),
-    }
+    cols: dict[str, Any] = {"point": pa.array(np.arange(n, dtype=np.int64))}
+    if keys:
+        cols[_KEY] = pa.array(study.point_keys, pa.string())
+    cols["first_road"] = pa.array(np.array([study.first_road(p) for p in range(n)], np.int64))
+    cols["refused"] = pa.array([study.refused.get(p, "") for p in range(n)], pa.string())
     for name in study.parameter_columns:
         cols[name] = _param_array(name, study, [pt[name] for pt in study.points])
     return pa.table(cols)
@@ -539,8 +539,8 @@ def summarise(points: Any, rows: Any) -> Any:
     import pandas as pd
     import pyarrow as pa
 
-    if isinstance(points, Study):
-        points = points_table(points)
+    if isinstance(points, Study):  # the parameters are all a summary needs of the points
+        points = points_table(points, keys=False)
     n = points.num_rows
     params = set(points.column_names) | {"point", "road", "diverged"}
     metrics = [

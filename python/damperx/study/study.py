@@ -112,6 +112,7 @@ class Study:
         #: The controller fields of points whose controller cannot be built (refused).
         self._unbuilt: dict[int, dict[str, Any]] = {}
         self._keys: list[str] | None = None
+        self._groups: list[tuple[Any, ...]] | None = None
         self.points, self.objects, self.hardware = self._expand()
         self._check_steps()
         if len(self.refused) == self.n_points:  # nothing would run: the study is wrong
@@ -598,7 +599,13 @@ class Study:
 
     # ----- planning -------------------------------------------------------------------------
     def group_key(self, p: int) -> tuple[Any, ...]:
-        """Points with equal keys can share one ``damperx.batch`` call."""
+        """Points with equal keys can share one ``damperx.batch`` call (computed once per
+        point: the plan, the checks and the point keys all ask)."""
+        if self._groups is None:
+            self._groups = [self._group_key(q) for q in range(self.n_points)]
+        return self._groups[p]
+
+    def _group_key(self, p: int) -> tuple[Any, ...]:
         pt = self.points[p]
         road = self.objects[p][2]
         track = pt["track"] if pt["road_type"] == "iso8608" else None
