@@ -109,11 +109,7 @@ SCRIPT = textwrap.dedent("""
 
 
 @tyre_pulls
-# A fork-started pool still hangs in the merged engine (a forked child waits on an engine
-# thread pool inherited from the parent; issue 26 stays open for it); --workers and the
-# documented executors use forkserver or spawn.
-@pytest.mark.parametrize("method", [pytest.param("fork", marks=pytest.mark.skip(
-    reason="fork-started pools still hang (issue 26 open)")), "forkserver", "spawn"])  # fmt: skip
+@pytest.mark.parametrize("method", ["fork", "forkserver", "spawn"])
 def test_process_pool_of_each_start_method_equals_the_serial_run(tmp_path, method) -> None:
     if method not in __import__("multiprocessing").get_all_start_methods():
         pytest.skip(f"no {method} on this platform")
