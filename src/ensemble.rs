@@ -6,7 +6,7 @@
 //! rows are gathered in road order, so the result is bit-identical for any thread count, lane
 //! width or chunking, and `replay(i)` reproduces row i exactly.
 
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
@@ -211,6 +211,34 @@ pub fn release_buffers() {
         .clear();
 }
 
+/// Calls that took a spare scratch instead of allocating one, and stationary starts that
+/// read a kept road's line inputs instead of computing them (see [`reuse_counts`]).
+static SCRATCH_HITS: AtomicU64 = AtomicU64::new(0);
+static INPUT_HITS: AtomicU64 = AtomicU64::new(0);
+
+/// How often what finished calls keep served a later request, counted since the process
+/// started. Results are the same bits either way, so only these counts show that a reuse
+/// happened (tests, diagnostics).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Reuse {
+    /// Scratches (FFT plan and buffers, profile and grid buffers) taken from the spare ones
+    /// finished calls left, instead of allocated.
+    pub scratches: u64,
+    /// Roads copied from the [`kept`] roads instead of generated ([`kept::hit_count`]).
+    pub roads: u64,
+    /// Stationary starts that read a kept road's [`LineInputs`] instead of computing them.
+    pub line_inputs: u64,
+}
+
+/// The [`Reuse`] counts now.
+pub fn reuse_counts() -> Reuse {
+    Reuse {
+        scratches: SCRATCH_HITS.load(Ordering::Relaxed),
+        roads: kept::hit_count(),
+        line_inputs: INPUT_HITS.load(Ordering::Relaxed),
+    }
+}
+
 /// A scratch that goes back to [`SPARE`] when dropped (if small enough to keep).
 struct Pooled(Option<Scratch>);
 
@@ -251,7 +279,15 @@ type InputsKey = (kept::RoadKey, u64);
 static KEPT_INPUTS: Mutex<Vec<(InputsKey, Arc<LineInputs>)>> = Mutex::new(Vec::new());
 
 fn kept_line_inputs(key: InputsKey, f: impl FnOnce() -> LineInputs) -> Arc<LineInputs> {
-    memo(&KEPT_INPUTS, kept::KEEP, key, || Arc::new(f()))
+    let mut computed = false;
+    let inputs = memo(&KEPT_INPUTS, kept::KEEP, key, || {
+        computed = true;
+        Arc::new(f())
+    });
+    if !computed {
+        INPUT_HITS.fetch_add(1, Ordering::Relaxed);
+    }
+    inputs
 }
 
 /// How many (car, controller, actuator[, dt]) set-ups are remembered ([`memo`]): the
@@ -795,6 +831,13 @@ impl Batch {
                 let sine = seen.of(v).sine().expect("a sine road is seen as a sine");
                 x0[l] = resp.state_for_sine(sine, speed, v.wheelbase());
             }
+        } else if let BatchRoad::Fixed(road @ AnyRoad::Profile(_)) = &self.road {
+            // From rest on a measured profile: on the heights under the wheels (see
+            // `run::rest_state`), all zero for a profile referenced to its start.
+            for (l, &i) in lanes.iter().enumerate() {
+                let rest = crate::run::rest_state(pick(&self.vehicles, i), road)?;
+                x0[l][..N_PLANT].copy_from_slice(&rest);
+            }
         }
         let lane_roads: Vec<LaneRoad> = lanes
             .iter()
@@ -894,6 +937,7 @@ impl Batch {
             spare.iter().rposition(matches).map(|i| spare.remove(i))
         };
         if let Some(s) = spare {
+            SCRATCH_HITS.fetch_add(1, Ordering::Relaxed);
             return Ok(Pooled(Some(s)));
         }
         Ok(Pooled(Some(Scratch {
@@ -912,6 +956,7 @@ impl Batch {
         out: &mut BatchOutput,
         progress: &AtomicUsize,
         cancel: &AtomicBool,
+        here: bool,
     ) -> Result<()> {
         let seen = SeenRoads::new(self)?;
         let seen = &seen;
@@ -926,23 +971,29 @@ impl Batch {
             divergence,
             traces,
         };
-        if self.n_roads <= l {
-            // One lane group: run it on this thread, without waking (or waiting for) the pool.
+        let n = self.n_roads;
+        if here || n <= l {
+            // One lane group, or one thread asked for: the groups in road order on this
+            // thread, without waking (or waiting for) any pool.
             let mut scratch = self.scratch()?;
-            for g in groups {
+            for (g, slots) in groups.enumerate() {
+                if cancel.load(Ordering::Relaxed) {
+                    return Err(Error::Cancelled);
+                }
+                let ids = g * l..(g * l + l).min(n);
+                let count = ids.len();
                 self.run_group::<T>(
-                    0..self.n_roads,
+                    ids,
                     seen,
                     &mut scratch,
                     Some(cancel),
                     None,
-                    group_out(g),
+                    group_out(slots),
                 )?;
+                progress.fetch_add(count, Ordering::Relaxed);
             }
-            progress.fetch_add(self.n_roads, Ordering::Relaxed);
             return Ok(());
         }
-        let n = self.n_roads;
         let per_group: Vec<Result<()>> = groups
             .collect::<Vec<_>>()
             .into_par_iter()
@@ -975,6 +1026,16 @@ impl Batch {
     /// Runs the whole batch on the current rayon pool. `progress` counts finished roads;
     /// setting `cancel` stops it within one lane group's 256 steps.
     pub fn run(&self, progress: &AtomicUsize, cancel: &AtomicBool) -> Result<BatchOutput> {
+        self.run_in(progress, cancel, false)
+    }
+
+    /// [`Batch::run`] on the calling thread alone (`here`), or on the current rayon pool.
+    fn run_in(
+        &self,
+        progress: &AtomicUsize,
+        cancel: &AtomicBool,
+        here: bool,
+    ) -> Result<BatchOutput> {
         self.validate()?;
         // The lane type of (lanes, SIMD path): results are the same bits on every path.
         use crate::simd::Simd;
@@ -1003,16 +1064,16 @@ impl Batch {
         };
         let o = &mut out;
         match (lanes, simd) {
-            (1, _) => self.run_lanes::<f64>(o, progress, cancel)?,
+            (1, _) => self.run_lanes::<f64>(o, progress, cancel, here)?,
             #[cfg(target_arch = "x86_64")]
             (4, Simd::Avx2 | Simd::Avx512) | (8, Simd::Avx2) => {
-                self.run_lanes::<Avx2x4>(o, progress, cancel)?
+                self.run_lanes::<Avx2x4>(o, progress, cancel, here)?
             }
             #[cfg(target_arch = "x86_64")]
-            (8, Simd::Avx512) => self.run_lanes::<Avx512x8>(o, progress, cancel)?,
+            (8, Simd::Avx512) => self.run_lanes::<Avx512x8>(o, progress, cancel, here)?,
             #[cfg(not(target_arch = "x86_64"))]
-            (4 | 8, _) => self.run_lanes::<crate::lanes::f64x4>(o, progress, cancel)?,
-            _ => self.run_lanes::<f64x2>(o, progress, cancel)?,
+            (4 | 8, _) => self.run_lanes::<crate::lanes::f64x4>(o, progress, cancel, here)?,
+            _ => self.run_lanes::<f64x2>(o, progress, cancel, here)?,
         };
         Ok(out)
     }
@@ -1050,7 +1111,14 @@ impl Batch {
     }
 }
 
-/// Runs `batch` on a rayon pool of `threads` threads (all cores when `None`).
+/// Runs `batch` on a rayon pool of `threads` threads (all cores, or `RAYON_NUM_THREADS`, when
+/// `None`); one thread is the calling thread itself.
+///
+/// Safe in a forked child (a `fork`-started process pool): a child inherits a parent's pools
+/// without their threads, and waiting on one would hang, so pools are kept per process id and
+/// rayon's global pool is never used. One thread asks for no pool at all. (The engine's memo
+/// caches and kept roads are plain data, valid in the child; their locks are held only inside
+/// a call, so a fork from a thread not inside a batch finds them free.)
 pub fn run_on_threads(
     batch: &Batch,
     threads: Option<usize>,
@@ -1058,37 +1126,29 @@ pub fn run_on_threads(
     cancel: &AtomicBool,
 ) -> Result<BatchOutput> {
     match threads {
-        None => batch.run(progress, cancel),
         Some(0) => Err(Error::invalid("threads", 0, "None or an integer >= 1")),
-        // One lane group runs on the calling thread whatever the pool (see run_lanes).
-        Some(_) if batch.n_roads <= batch.lanes => batch.run(progress, cancel),
-        Some(n) => {
-            // One pool per thread count for the process: building one costs a thread spawn
-            // per worker, which a small batch would pay on every call.
-            type Pools = Vec<(usize, std::sync::Arc<rayon::ThreadPool>)>;
-            static POOLS: Mutex<Pools> = Mutex::new(Vec::new());
-            let pool = {
-                let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
-                match pools.iter().find(|(k, _)| *k == n) {
-                    Some((_, p)) => p.clone(),
-                    None => {
-                        let p = rayon::ThreadPoolBuilder::new()
-                            .num_threads(n)
-                            .build()
-                            .map_err(|e| {
-                                Error::invalid(
-                                    "threads",
-                                    n,
-                                    format!("a pool rayon can build ({e})"),
-                                )
-                            })?;
-                        let p = std::sync::Arc::new(p);
-                        pools.push((n, p.clone()));
-                        p
-                    }
-                }
-            };
-            pool.install(|| batch.run(progress, cancel))
-        }
+        Some(1) => batch.run_in(progress, cancel, true),
+        n => pool(n.unwrap_or(0))?.install(|| batch.run_in(progress, cancel, false)),
     }
+}
+
+/// This process's rayon pool of `n` threads (0: rayon's default count), built on first use.
+/// One pool per (process, thread count): building one costs a thread spawn per worker, which a
+/// small batch would pay on every call. A parent's pools stay in the list, never used or
+/// dropped, in a forked child (their threads do not exist there).
+fn pool(n: usize) -> Result<std::sync::Arc<rayon::ThreadPool>> {
+    type Pools = Vec<(u32, usize, std::sync::Arc<rayon::ThreadPool>)>;
+    static POOLS: Mutex<Pools> = Mutex::new(Vec::new());
+    let pid = std::process::id();
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, _, p)) = pools.iter().find(|(id, k, _)| *id == pid && *k == n) {
+        return Ok(p.clone());
+    }
+    let p = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map_err(|e| Error::invalid("threads", n, format!("a pool rayon can build ({e})")))?;
+    let p = std::sync::Arc::new(p);
+    pools.push((pid, n, p.clone()));
+    Ok(p)
 }

@@ -56,8 +56,12 @@ fn a_linear_table_is_the_linear_damper_to_the_bit() {
         damper_rear: Some(Damper::linear(1400.0).unwrap()),
         ..rate
     };
-    let pd = Controller::Pd(Pd::new([20.0, 20.0, 20.0], [5.0, 5.0, 5.0]).unwrap());
-    let bump = AnyRoad::Bump(BumpRoad::new(0.05, 0.3, 0.5, 2.0).unwrap().on_track(true, false));
+    let pd = Controller::Pd(Pd::new(20.0, 5.0).unwrap());
+    let bump = AnyRoad::Bump(
+        BumpRoad::new(0.05, 0.3, 0.5, 2.0)
+            .unwrap()
+            .on_track(true, false),
+    );
     let timing = Timing::new(15.0, 1.5, 1e-3).unwrap();
     let hw = Hardware::default();
     let run = |v: &Vehicle| damperx::simulate(v, &pd, &bump, timing, None, None, &hw).unwrap();
@@ -143,10 +147,8 @@ impl Reference {
             mt += l[i] * force;
             mp += side[i] * force;
             out[6 + 2 * i] = s[7 + 2 * i];
-            out[7 + 2 * i] = (-force
-                - kt[i] * (s[6 + 2 * i] - zr[i])
-                - ct[i] * (s[7 + 2 * i] - dzr[i]))
-                / mu[i];
+            out[7 + 2 * i] =
+                (-force - kt[i] * (s[6 + 2 * i] - zr[i]) - ct[i] * (s[7 + 2 * i] - dzr[i])) / mu[i];
         }
         out[0] = s[1];
         out[1] = fz / v.ms;
@@ -216,7 +218,11 @@ fn engine_peaks(tr: &damperx::Traces) -> [f64; 7] {
 
 #[test]
 fn knee_dampers_bars_and_a_semi_active_skyhook_follow_model_md() {
-    let bump = AnyRoad::Bump(BumpRoad::new(0.06, 0.4, 0.6, 1.0).unwrap().on_track(true, false));
+    let bump = AnyRoad::Bump(
+        BumpRoad::new(0.06, 0.4, 0.6, 1.0)
+            .unwrap()
+            .on_track(true, false),
+    );
     let sine = AnyRoad::Sine(SineRoad::new(0.02, 6.0, 90.0).unwrap());
     let car = knee_car();
     let sky = (2500.0, 200.0, 3500.0);
@@ -326,6 +332,9 @@ fn the_semi_active_coefficient_lags_its_command_in_first_order() {
         let v = tr.states[14 * k + 1] - tr.states[14 * k + 7];
         let c = -tr.forces[4 * k] / v;
         let want = target + (c_min - target) * (-t / tau).exp();
-        assert!((c - want).abs() < 1e-6 * target, "t = {t}: c = {c}, first order {want}");
+        assert!(
+            (c - want).abs() < 1e-6 * target,
+            "t = {t}: c = {c}, first order {want}"
+        );
     }
 }

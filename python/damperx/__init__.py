@@ -30,6 +30,7 @@ from .controllers import LTI_MAX_ORDER, LTI_MEASUREMENTS, LTIController
 from .actuator import Actuator, SemiActiveDamper, SensorNoise
 from .errors import (
     DamperxError,
+    DatumWarning,
     DivergenceError,
     NonStationaryWarning,
     ModelValidityWarning,
@@ -103,12 +104,13 @@ __all__ = [
     "TooLargeError",
     "DivergenceError",
     "ModelValidityWarning",
+    "DatumWarning",
     "MissingDependencyError",
 ]
 from . import study
 from .study import (
-    OptimizeResult, Study, StoreIncompleteError, StoreMismatchError, SweepResult, evaluate, load,
-    optimize, pareto, read_study, sweep,
+    OptimizeResult, Study, StoreIncompleteError, StoreMismatchError, SweepInterrupted,
+    SweepResult, evaluate, load, optimize, pareto, read_study, sweep,
 )  # fmt: skip
 
 __all__ += [
@@ -116,6 +118,7 @@ __all__ += [
     "sweep",
     "Study",
     "SweepResult",
+    "SweepInterrupted",
     "read_study",
     "load",
     "StoreMismatchError",

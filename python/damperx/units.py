@@ -37,7 +37,7 @@ _BATCH_COLUMNS = {"comfort": "", "diverged": "1", "divergence": ""}
 #: Ids and derived columns of a sweep's rows and summary tables.
 _SWEEP_COLUMNS = {
     "point": "1", "road": "1", "travel_peak": "m", "n_roads": "1", "n_diverged": "1",
-    "n_evaluations": "1",
+    "n_evaluations": "1", "refused": "",
 }  # fmt: skip
 
 #: Parameter columns of a study's points (see :class:`damperx.Study`), by column name.
@@ -56,7 +56,7 @@ _PARAMETER_COLUMNS = {
     "road_type": "", "road_class": "", "waviness": "1", "n_min": "cycle/m",
     "n_max": "cycle/m", "coherence": "", "track_width": "m", "length": "m", "amplitude": "m",
     "wavelength": "m", "phase_deg": "degree", "height": "m", "ramp": "m", "top": "m",
-    "start": "m", "left": "1", "right": "1", "profile_file": "", "profile_outside": "",
+    "start": "m", "left": "1", "right": "1", "profile_file": "", "profile_outside": "", "profile_datum": "",
     "profile_offset": "m",
     # run
     "speed": "m/s", "duration": "s", "dt": "s", "warmup": "s", "seat_x": "m", "seat_y": "m",

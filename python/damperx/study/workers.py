@@ -1,7 +1,8 @@
 """What runs a chunk of a sweep, in-process or in a worker: plain dicts in (cars, controllers,
-road and hardware as the schema's sections, a profile as arrays), the metrics columns out. The
-validity warning is not given here but once by the driver, from its own thread. A chunk's
-columns come from the engine's rows as numpy arrays (no pandas)."""
+road and hardware as the schema's sections, a profile as arrays), the metrics columns out. No
+warning is given here (a worker's would be lost in a process, or repeated per call): the
+driver gives each once, from its own thread, naming the point. A chunk's columns come from
+the engine's rows as numpy arrays (no pandas)."""
 
 from __future__ import annotations
 
@@ -29,6 +30,8 @@ def _build_road(d: dict[str, Any]) -> Any:
     kind = d.pop("type")
     if "class" in d:
         d["road_class"] = d.pop("class")
+    if kind == "profile":  # heights already referenced to their datum, taken bit for bit
+        return ProfileRoad._of_heights(**d)
     return _ROAD_CLASS[kind](**d)
 
 
@@ -37,7 +40,7 @@ def _road_task(road: Any) -> dict[str, Any]:
     so workers need no shared file system)."""
     if isinstance(road, ProfileRoad):
         return {"type": "profile", "x": road.x, "left": road.left, "right": road.right,
-                "outside": road.outside}  # fmt: skip
+                "outside": road.outside, "datum": road.datum}  # fmt: skip
     return _section_from_object("road", road)
 
 
@@ -63,6 +66,7 @@ def _run_call(call: dict[str, Any], threads: int | None) -> Any:
         first_road=call["first_road"],
         actuator=None if act is None else Actuator(**act),
         sensor_noise=None if noise is None else SensorNoise(**noise),
+        warn=False,  # the sweep warns once, from its own thread, naming the point
     )
     return b
 
