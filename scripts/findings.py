@@ -446,6 +446,64 @@ def optimisation(n_roads: int, seed: int, stored: dict[str, Finding] | None = No
 
 
 # ------------------------------------------------------------------------------------------
+# Semi-active dampers on a realistic car (examples/semi_active.py)
+
+
+def _semi_table(f: dict[str, Finding]) -> str:
+    cols = _load_example("semi_active").COLUMNS
+    lines = ["| set-up | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
+    for name in SEMI_SETUPS:
+        lines.append(f"| {name} | " + " | ".join(f[f"{name}.{c}"].text() for c in cols) + " |")
+    return "\n".join(lines)
+
+
+SEMI_SETUPS = ("passive", "skyhook (semi-active)", "LMFC (semi-active)", "LMFC (ideal)",
+               "LMFC (1050 N)")  # fmt: skip
+SEMI_FORMATS = {"seat a_w (m/s^2)": (".3f", "m/s^2"), "pitch a_w (rad/s^2)": (".3f", "rad/s^2"),
+                "tyre-load ratio": (".3f", "1"), "travel RMS (mm)": (".1f", "mm"),
+                "bump-stop (%)": (".2f", "%"), "clip (%)": (".1f", "%"),
+                "dissipated (W)": (".0f", "W"), "actuator power (W)": (".0f", "W")}  # fmt: skip
+
+
+def _share(a: Any, b: Any, base: Any, what: str) -> Finding:
+    """``100 mean(base - a) / mean(base - b)`` %, paired, with its delta-method standard
+    error: the share of b's gain over base that a keeps."""
+    d1 = np.asarray(base, float) - np.asarray(a, float)
+    d2 = np.asarray(base, float) - np.asarray(b, float)
+    r = d1.mean() / d2.mean()
+    se = (d1 - r * d2).std(ddof=1) / math.sqrt(d1.size) / abs(d2.mean())
+    return Finding(100.0 * r, 100.0 * float(se), "%", ".0f", what)
+
+
+@section(
+    "semi_active",
+    "examples/semi_active.py: Vehicle.sedan() passive, with a clipped skyhook and with Table 2 "
+    "LMFC on a semi-active damper (0.3-4 kN s/m, 15 ms) in place of its dampers, and LMFC on "
+    "an ideal and on a 1050 N actuator beside them; class C, 20 m/s, 10 s after the stationary "
+    "start",
+    n_roads=1000, seed=2025, held_out=(200, 106), tables={"semi_active": _semi_table},
+)
+def semi_active(n_roads: int, seed: int, stored: dict[str, Finding] | None = None) -> dict[str, Finding]:
+    ex = _load_example("semi_active")
+    cmp = ex.run(n_roads, seed)
+    out: dict[str, Finding] = {}
+    vals = {name: ex.per_road(cmp.metrics[name]) for name in SEMI_SETUPS}
+    for name in SEMI_SETUPS:
+        for col in ex.COLUMNS:
+            fmt, unit = SEMI_FORMATS[col]
+            out[f"{name}.{col}"] = mean(vals[name][col], unit, fmt, f"{col}, {name}")
+    aw = {name: vals[name]["seat a_w (m/s^2)"] for name in SEMI_SETUPS}
+    for name in SEMI_SETUPS[1:]:
+        out[f"{name}.change"] = change(aw[name], aw["passive"], f"seat a_w against passive, {name}")
+    out["survives"] = _share(aw["LMFC (semi-active)"], aw["LMFC (ideal)"], aw["passive"],
+                             "share of ideal LMFC's seat a_w gain over passive that LMFC on the "
+                             "semi-active damper keeps")  # fmt: skip
+    out["survives_saturated"] = _share(aw["LMFC (1050 N)"], aw["LMFC (ideal)"], aw["passive"],
+                                       "the same share for LMFC saturated at 1050 N")  # fmt: skip
+    return out
+
+
+# ------------------------------------------------------------------------------------------
 # The guide's measured figures
 
 

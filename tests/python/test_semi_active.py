@@ -132,11 +132,12 @@ def test_hybrid_at_its_ends_is_skyhook_and_groundhook() -> None:
 
 
 def test_compare_takes_an_actuator_per_entry() -> None:
-    """Compared with: the same batches run one by one."""
+    """Compared with: the same batch run alone (the finding's set-ups are one compare call)."""
     dev = SemiActiveDamper(300.0, 3000.0)
     lmfc = LMFC()
     cmp = damperx.compare(
-        {"ideal": lmfc, "semi": (lmfc, dev), "saturated": (lmfc, damperx.Actuator(1050.0))},
+        {"ideal": lmfc, "semi": {"controller": lmfc, "actuator": dev},
+         "saturated": {"controller": lmfc, "actuator": damperx.Actuator(1050.0)}},
         CAR, ROAD, n_roads=2, seed=5, duration=0.5,
     )  # fmt: skip
     alone = damperx.batch(CAR, lmfc, ROAD, n_roads=2, seed=5, duration=0.5, actuator=dev)
@@ -145,12 +146,6 @@ def test_compare_takes_an_actuator_per_entry() -> None:
     )
     assert (cmp.metrics["semi"]["clip_fraction_fl"] > 0).all()
     assert (cmp.metrics["ideal"]["clip_fraction_fl"] == 0).all()
-    with pytest.raises(ParameterError) as e:
-        damperx.compare({"a": (lmfc, dev)}, CAR, ROAD, n_roads=1, actuator=dev)
-    assert e.value.parameter == "actuator"
-    with pytest.raises(ParameterError) as e:
-        damperx.compare({"a": (lmfc,)}, CAR, ROAD, n_roads=1)
-    assert e.value.parameter == "controllers"
 
 
 @pytest.mark.parametrize(
