@@ -345,6 +345,25 @@ impl Scratch {
     }
 }
 
+/// What makes the loop of `vehicle` on `act` not linear, in words (`None`: it is linear).
+fn nonlinear_parts(vehicle: &Vehicle, act: &Actuator) -> Option<String> {
+    let parts: Vec<&str> = [
+        (act.saturation.is_finite(), "actuator saturation"),
+        (act.rate_limit.is_finite(), "a rate limit"),
+        (act.semi_active.is_some(), "a semi-active damper"),
+        (vehicle.has_damper_curves(), "damper curves"),
+        (
+            vehicle.tyre == crate::vehicle::TyreModel::Unilateral,
+            "tyre lift-off",
+        ),
+        (vehicle.travel_limit.is_some(), "bump stops"),
+    ]
+    .into_iter()
+    .filter_map(|(on, what)| on.then_some(what))
+    .collect();
+    (!parts.is_empty()).then(|| parts.join(", "))
+}
+
 /// Why a batch's statistics may not be stationary: the slowest mode of its worst
 /// (vehicle, controller) pair and the share of the window's mean square its start-up
 /// transient may still hold ([`SlowestMode::transient_share`]).
@@ -664,18 +683,15 @@ impl Batch {
         let act = &self.hardware.actuator;
         let mut worst: Option<NonStationary> = None;
         for pair in self.pairs() {
-            let reason = if self.start_of(pair.0, pair.1) == Start::Rest {
-                "it starts at rest"
-            } else if act.is_limited()
-                || pair.0.tyre == crate::vehicle::TyreModel::Unilateral
-                || pair.0.travel_limit.is_some()
-                || pair.0.has_damper_curves()
-            {
-                "the loop is not linear (actuator saturation or rate limit, a semi-active \
-                 damper, damper curves, tyre lift-off or bump stops): it starts from the \
-                 stationary state of its linear part"
+            let reason: String = if self.start_of(pair.0, pair.1) == Start::Rest {
+                "it starts at rest".into()
+            } else if let Some(what) = nonlinear_parts(pair.0, act) {
+                format!(
+                    "the loop is not linear ({what}): it starts from the stationary state of \
+                     its linear part"
+                )
             } else if self.hardware.noise.is_active() {
-                "its sensor-noise response starts at rest"
+                "its sensor-noise response starts at rest".into()
             } else {
                 continue;
             };

@@ -524,19 +524,22 @@ pub(crate) fn eigenvector(a: &DMatrix<f64>, lambda: (f64, f64)) -> Option<Vec<Co
 }
 
 /// Refuses an unstable closed loop ([`check_stable`]) and then a step outside RK4's stability
-/// region for some closed-loop mode, naming the mode. Every run and batch passes it first.
+/// region for some closed-loop mode, naming the mode. Every run and batch passes it first. With
+/// a semi-active damper the loop that runs is a passive car (the damper only dissipates), and
+/// the check is RK4's at the damper's hardest setting, naming `c_max`.
 pub fn check_step(
     vehicle: &Vehicle,
     controller: &Controller,
     actuator: &Actuator,
     dt: f64,
 ) -> Result<()> {
-    check_step_of_loop(vehicle, controller, actuator, dt)?;
     let Some(sa) = actuator.semi_active else {
-        return Ok(());
+        return check_step_of_loop(vehicle, controller, actuator, dt);
     };
-    // A semi-active damper at its hardest is a passive damper of c_max beside the car's own:
-    // the wheel mode it damps is the fastest such a run can reach.
+    // A semi-active damper only dissipates, whatever the law demands (a groundhook law would
+    // make the loop that meets its demand unstable): the run is the passive car with a damper
+    // between c_min and c_max at each corner, whose fastest mode is that of c_max, the stiffest
+    // damping. The law's own loop is not what runs, so it is not checked here.
     let lin = vehicle.linearised();
     let hardest = Vehicle {
         csf: lin.csf + sa.c_max,

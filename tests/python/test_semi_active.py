@@ -19,7 +19,12 @@ from damperx import (
     Vehicle,
 )  # fmt: skip
 
-CAR = Vehicle(csf=400.0, csr=400.0, ct=50.0)
+# These tests check identities at every sample, not stationary statistics: the start-up
+# transient a semi-active loop may keep (it starts from its linear part's state, which
+# NonStationaryWarning says) does not matter to them.
+pytestmark = pytest.mark.filterwarnings("ignore::damperx.NonStationaryWarning")
+
+CAR = Vehicle(csf=1200.0, csr=1200.0, ct=100.0)
 ROAD = ISO8608Road("C")
 
 
