@@ -51,7 +51,7 @@ _PARAMETER_COLUMNS = {
     "tyre_footprint": "m",
     # controller
     "controller": "", "kp": "1/s^2", "kd": "1/s", "am": "1/s", "bm": "1/s", "km": "1",
-    "c_sky": "N s/m",
+    "c_sky": "N s/m", "c_ground": "N s/m", "alpha": "1",
     # road
     "road_type": "", "road_class": "", "waviness": "1", "n_min": "cycle/m",
     "n_max": "cycle/m", "coherence": "", "track_width": "m", "length": "m", "amplitude": "m",
@@ -64,6 +64,7 @@ _PARAMETER_COLUMNS = {
     "saturation": "N", "bandwidth": "Hz", "rate_limit": "N/s", "noise_heave": "m",
     "noise_heave_rate": "m/s", "noise_pitch": "rad", "noise_pitch_rate": "rad/s",
     "noise_roll": "rad", "noise_roll_rate": "rad/s",
+    "actuator": "", "c_min": "N s/m", "c_max": "N s/m", "response_time": "s",
 }  # fmt: skip
 
 #: Every column name with its unit: the engine's metrics, then the Python-side columns.

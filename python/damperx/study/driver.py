@@ -193,7 +193,10 @@ def sweep(
         ``"section.key" -> list`` (or a range ``{"min": .., "max": .., "log": ..}``); a bare
         key is accepted when only one section has it (``"ms"``, ``"speed"``, ``"km"``,
         ``"c_sky"``, ``"saturation"``). Hardware keys are ``"actuator.saturation"``,
-        ``"actuator.bandwidth"``, ``"actuator.rate_limit"`` (inf: no limit) and
+        ``"actuator.bandwidth"``, ``"actuator.rate_limit"`` (inf: no limit); with
+        ``"actuator.type": "semi_active"`` (or an axis of types), ``"actuator.c_min"``,
+        ``"actuator.c_max"``, ``"actuator.response_time"`` (a ``damperx.SemiActiveDamper``);
+        and
         ``"sensor_noise.heave"`` ... ``"sensor_noise.roll_rate"``, ``"sensor_noise.bandwidth"``;
         a scalar fixes the key.
     n_roads, seed : int, optional

@@ -7,7 +7,7 @@ A study is parsed from a TOML file or a dict of the same shape::
     [vehicle]
     ms = [1200.0, 1500.0, 1800.0]      # a list is an axis, a scalar is fixed
     [controller]
-    type = "lmfc"                      # passive | pd | lmfc | skyhook | lti
+    type = "lmfc"                      # passive | pd | lmfc | skyhook | groundhook | hybrid | lti
     km = [-17.1, -10.0]
     c_sky = 2000.0                     # skyhook's rate (ignored by the other types)
     [road]
@@ -59,9 +59,32 @@ does not resolve) is recorded with its reason (``[run] on_refused = "record"``, 
 and the study completes; ``on_refused = "error"`` stops the study at the first such point
 instead. A study none of whose points can run is refused as a whole either way.
 
+The controller types are ``damperx.Passive``, ``PD`` (``kp``, ``kd``), ``LMFC`` (``kp``, ``kd``,
+``am``, ``bm``, ``km``), ``Skyhook`` (``c_sky``), ``Groundhook`` (``c_ground``), ``Hybrid``
+(``c_sky``, ``c_ground``, ``alpha``: 1 is skyhook, 0 groundhook) and ``LTIController``
+(``lti``), each key that type's field of the same name and unit.
+
 Points differing only in a field their controller type ignores (``km`` of a skyhook point,
-``c_sky`` of an LMFC point) are one point. A point's actuator is ``damperx.Actuator`` of the
-``[actuator]`` keys (an ``inf`` value is that limit's ``None``), its noise
+``c_sky`` of an LMFC or groundhook point) are one point, and the ignored field's column is NaN
+in their rows. The same holds for the ``[actuator]`` section's ``type``:
+
+    [actuator]
+    type = "semi_active"               # force (the default) | semi_active
+    c_min = 300.0                      # N s/m, softest damping coefficient
+    c_max = [2000.0, 4000.0]           # N s/m, hardest
+    response_time = 0.015              # s, first-order lag of the coefficient (0: instant)
+
+``type = "force"`` (or no ``type``) is ``damperx.Actuator`` of the keys ``saturation``,
+``bandwidth``, ``rate_limit``; ``type = "semi_active"`` is ``damperx.SemiActiveDamper`` of
+``c_min``, ``c_max``, ``response_time`` (a missing one at its default). A key of the other type
+is an error naming it. ``type = ["force", "semi_active"]`` is an axis: a force point ignores
+the semi-active keys and a semi-active one the force keys (so an axis of ``c_max`` makes one
+force point, not several), and the ``actuator`` column says which a point has. A study whose
+``type`` is ``"force"`` throughout has no ``actuator`` column and the hash it had before
+semi-active dampers existed.
+
+A point's actuator is ``damperx.Actuator`` of the force keys (an ``inf`` value is that
+limit's ``None``) or the ``SemiActiveDamper`` above, its noise
 ``damperx.SensorNoise`` of the ``[sensor_noise]`` keys (missing RMS values 0, a missing
 ``bandwidth`` its default); all-unlimited or all-zero RMS is the ideal case, ``actuator=None`` / ``sensor_noise=None`` in ``damperx.batch``.
 
@@ -94,9 +117,9 @@ from typing import Any
 import numpy as np
 
 from .. import _native
-from ..controllers import LMFC, PD, LTIController, Passive, Skyhook
+from ..controllers import LMFC, PD, Groundhook, Hybrid, LTIController, Passive, Skyhook
 from ..errors import param_error
-from ..actuator import Actuator, SensorNoise
+from ..actuator import Actuator, SemiActiveDamper, SensorNoise
 from ..roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
 from ..units import metric_unit
 from ..vehicle import PER_AXLE, Vehicle
@@ -129,15 +152,31 @@ _CONTROLLER_TYPES: dict[str, tuple[str, ...]] = {
     "pd": ("kp", "kd"),
     "lmfc": ("kp", "kd", "am", "bm", "km"),
     "skyhook": ("c_sky",),
+    "groundhook": ("c_ground",),
+    "hybrid": ("c_sky", "c_ground", "alpha"),
     "lti": (),  # a design, not gains: the _LTI_KEYS below
 }
 #: Keys of an ``lti`` controller (one design: never axes or ranges, not point parameters).
 _LTI_MATRICES = ("A", "B", "C", "D")
 _LTI_KEYS = (*_LTI_MATRICES, "matrices", "measurements", "outputs", "name")
 #: Controller fields in the order of their result columns.
-_CONTROLLER_FIELDS = ("kp", "kd", "am", "bm", "km", "c_sky")
-#: Optional hardware sections: [actuator] -> damperx.Actuator, [sensor_noise] -> SensorNoise.
-_ACTUATOR_KEYS = {"saturation": _LIMIT, "bandwidth": _LIMIT, "rate_limit": _LIMIT}
+_CONTROLLER_FIELDS = ("kp", "kd", "am", "bm", "km", "c_sky", "c_ground", "alpha")
+#: ``[actuator] type`` values and their keys: "force" is damperx.Actuator (its limits; the
+#: default, so a section without ``type`` is one), "semi_active" damperx.SemiActiveDamper.
+_ACTUATOR_TYPES: dict[str, dict[str, str]] = {
+    "force": {"saturation": _LIMIT, "bandwidth": _LIMIT, "rate_limit": _LIMIT},
+    "semi_active": {"c_min": _FLOAT, "c_max": _FLOAT, "response_time": _FLOAT},
+}
+#: The actuator type a section without ``type`` has; left out of the normalised section (so
+#: of the hash and the result columns) when it is the only type, as studies before
+#: semi-active dampers had it.
+_DEFAULT_ACTUATOR = "force"
+#: The class of each actuator type.
+_ACTUATOR_CLASS = {"force": Actuator, "semi_active": SemiActiveDamper}
+#: Every parameter key of [actuator] (its ``type`` aside), in the order of their columns.
+_ACTUATOR_KEYS = {k: v for keys in _ACTUATOR_TYPES.values() for k, v in keys.items()}
+#: Optional hardware sections: [actuator] -> damperx.Actuator or SemiActiveDamper,
+#: [sensor_noise] -> SensorNoise.
 _NOISE_KEYS = dict.fromkeys(
     ("heave", "heave_rate", "pitch", "pitch_rate", "roll", "roll_rate", "bandwidth"), _FLOAT
 )
@@ -184,6 +223,7 @@ _ROAD_COLUMN = {"class": "road_class", "file": "profile_file", "outside": "profi
                 "offset": "profile_offset", "datum": "profile_datum"}  # fmt: skip
 #: The class of each controller and road type (keys as in _CONTROLLER_TYPES, _ROAD_TYPES).
 _CONTROLLER_CLASS = {"passive": Passive, "pd": PD, "lmfc": LMFC, "skyhook": Skyhook,
+                     "groundhook": Groundhook, "hybrid": Hybrid,
                      "lti": LTIController}  # fmt: skip
 _ROAD_CLASS = {"iso8608": ISO8608Road, "sine": SineRoad, "bump": BumpRoad, "flat": FlatRoad,
                "profile": ProfileRoad}  # fmt: skip
@@ -248,7 +288,13 @@ def config_help() -> str:
                   "on_refused = " + " | ".join(f'"{v}"' for v in ON_REFUSED) + " (a point "
                   "the engine refuses, e.g. an unstable loop, is recorded in the refused "
                   "column, or stops the study; default record)"),
-             ("[actuator]", "optional: " + keys("actuator", _ACTUATOR_KEYS)),
+             ("[actuator]", "optional; type = " + " | ".join(_ACTUATOR_TYPES)
+              + f" (default {_DEFAULT_ACTUATOR}; a list is an axis, each type ignoring the "
+              "other's keys)"),
+             *[("", f"{kind}: {keys('actuator', fields)}"
+                + ("; all inf or none set: the ideal actuator" if kind == "force"
+                   else "; damperx.SemiActiveDamper, f = -c v with c_min <= c <= c_max"))
+               for kind, fields in _ACTUATOR_TYPES.items()],
              ("[sensor_noise]", "optional standard deviations: " + keys("sensor_noise",
                                                                           _NOISE_KEYS)),
              ("[sample]", keys("sample", _SAMPLE_KEYS) + "; method = " + " | ".join(SAMPLERS))]
@@ -367,6 +413,8 @@ def _section_from_object(name: str, obj: Any) -> dict[str, Any]:
     # hardware objects give the keys the TOML form would (unset limits, zero noise left out)
     if isinstance(obj, Actuator) and name == "actuator":
         return {k: v for k, v in dataclasses.asdict(obj).items() if v is not None}
+    if isinstance(obj, SemiActiveDamper) and name == "actuator":  # its three numbers: a design
+        return {"type": "semi_active", **dataclasses.asdict(obj)}
     if isinstance(obj, SensorNoise) and name == "sensor_noise":
         default = SensorNoise.bandwidth
         return {k: v for k, v in dataclasses.asdict(obj).items()
@@ -503,7 +551,10 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
         if isinstance(v, float) and v < 0:
             raise param_error("run.warmup", f"{v} is invalid: expected >= 0", keyed=True)
 
+    out["actuator"] = _actuator_section(cfg["actuator"], linked)
     for sec, keys in _HARDWARE.items():
+        if sec == "actuator":
+            continue
         for key, value in cfg[sec].items():
             if key not in keys:
                 raise param_error(
@@ -556,6 +607,34 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     if groups:  # absent: left out, so studies without linked axes keep their hash
         _check_zip(groups, out)
         out["zip"] = [list(g) for g in groups]
+    return out
+
+
+def _actuator_section(sec: Mapping[str, Any], linked: frozenset[str]) -> dict[str, Any]:
+    """The ``[actuator]`` section checked: its ``type`` (one of :data:`_ACTUATOR_TYPES`, or an
+    axis of them) and the keys of its types. A ``type`` that is ``"force"`` alone is left out,
+    so that studies from before semi-active dampers keep their hash."""
+    kinds = _spec("actuator.type", sec.get("type", _DEFAULT_ACTUATOR), _STR, linked=linked)
+    for k in _options(kinds):
+        if k not in _ACTUATOR_TYPES:
+            raise param_error(
+                "actuator.type",
+                f"{k!r} is not an actuator type ({', '.join(_ACTUATOR_TYPES)})",
+                keyed=True,
+            )
+    allowed = {k: v for t in _options(kinds) for k, v in _ACTUATOR_TYPES[t].items()}
+    only_default = _options(kinds) == [_DEFAULT_ACTUATOR]
+    out: dict[str, Any] = {} if only_default else {"type": kinds}
+    for key, value in sec.items():
+        if key == "type":
+            continue
+        if key not in allowed:
+            owner = [t for t, keys in _ACTUATOR_TYPES.items() if key in keys]
+            hint = (f'a key of actuator type {owner[0]!r}, not of {kinds!r} (set actuator.type '
+                    f'= "{owner[0]}", or a list of types)' if owner
+                    else f"unknown key (expected type or one of {sorted(allowed)})")  # fmt: skip
+            raise param_error(f"actuator.{key}", hint, keyed=True)
+        out[key] = _spec(f"actuator.{key}", value, allowed[key], linked=linked)
     return out
 
 

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ..actuator import Actuator, SensorNoise
+from ..actuator import SensorNoise
 from ..batch import _run_batch
 from ..crg import read_crg
 from ..facts import DEFAULT_SEAT
@@ -38,7 +38,8 @@ from ..vehicle import PER_AXLE, Vehicle
 from .sampling import _draw, _sampler_id
 from .schema import (
     _CONTROLLER_CLASS, _CONTROLLER_FIELDS, _CONTROLLER_TYPES, _HARDWARE, _HARDWARE_COLUMN,
-    _OPTIONAL_DEFAULTS, _NOISE_KEYS, _ACTUATOR_KEYS, _PARAM_SECTIONS, _ROAD_CLASS, _ROAD_COLUMN,
+    _OPTIONAL_DEFAULTS, _NOISE_KEYS, _ACTUATOR_CLASS, _ACTUATOR_KEYS, _ACTUATOR_TYPES,
+    _DEFAULT_ACTUATOR, _PARAM_SECTIONS, _ROAD_CLASS, _ROAD_COLUMN,
     _ROAD_TYPES, _ROAD_TYPES_KIND, _RUN_OPTIONS, _RUN_SCALARS, _VEHICLE_KEYS, MAX_POINTS,
     _controller_dict, _FLOAT, _LTI_KEYS, _LTI_MATRICES, _lti_digest, _normalise, _options,
 )  # fmt: skip
@@ -62,8 +63,8 @@ class Study:
         TOML-shaped: sections ``vehicle``, ``controller``, ``road``, ``run`` and optionally
         ``actuator``, ``sensor_noise`` and ``sample``; a list is an axis, a table
         ``{min, max, log}`` a sampled range. Sections may also be damperx objects
-        (``Vehicle``, ``LMFC``, ``Skyhook``, ``LTIController``, ``ISO8608Road``, ``Actuator``,
-        ``SensorNoise`` ...).
+        (``Vehicle``, ``LMFC``, ``Skyhook``, ``Groundhook``, ``Hybrid``, ``LTIController``,
+        ``ISO8608Road``, ``Actuator``, ``SemiActiveDamper``, ``SensorNoise`` ...).
 
     Attributes
     ----------
@@ -71,12 +72,15 @@ class Study:
         The normalised config (types checked, run defaults filled in).
     points : list of dict
         One per point: every parameter of the point, by result column name (the given
-        ``[actuator]`` keys as ``saturation``, ``bandwidth``, ``rate_limit``, the given
+        ``[actuator]`` keys as ``saturation``, ``bandwidth``, ``rate_limit``, ``c_min``,
+        ``c_max``, ``response_time``, NaN where the point's actuator type ignores them, and
+        its type as ``actuator`` when the study sets one other than ``"force"``; the given
         ``[sensor_noise]`` keys as ``noise_heave`` ...).
     objects : list of tuple
         One ``(Vehicle, controller, road)`` per point.
     hardware : list of tuple
-        One ``(Actuator or None, SensorNoise or None)`` per point.
+        One ``(Actuator, SemiActiveDamper or None, SensorNoise or None)`` per point (None:
+        the ideal actuator, exact measurements).
     refused : dict of int to str
         The points the engine refuses (``[run] on_refused = "record"``), each with its reason:
         the error's class, the key it names and its message (an unstable closed loop, a step
@@ -427,13 +431,22 @@ class Study:
         actuator = noise = None
         if "actuator" in self.config:
             a = sec("actuator")
-            limits = {k: None if v == math.inf else v for k, v in a.items()}
-            obj = build("actuator", Actuator, limits, {})
-            # all limits inf: the ideal actuator, exactly as batch(actuator=None) runs it
-            actuator = obj if any(v is not None for v in limits.values()) else None
+            atype = a.pop("type", _DEFAULT_ACTUATOR)
+            # the keys of the point's type; those of another type in an axis of types are
+            # ignored (NaN columns), as a controller type ignores the others' fields
+            mine = {k: v for k, v in a.items() if k in _ACTUATOR_TYPES[atype]}
+            if atype == "force":
+                mine = {k: None if v == math.inf else v for k, v in mine.items()}
+                obj = build("actuator", _ACTUATOR_CLASS[atype], mine, {})
+                # all limits inf: the ideal actuator, exactly as batch(actuator=None) runs it
+                actuator = obj if any(v is not None for v in mine.values()) else None
+            else:  # a semi-active damper is never the ideal actuator, whatever its range
+                actuator = build("actuator", _ACTUATOR_CLASS[atype], mine, {})
+            if "type" in self.config["actuator"]:
+                point["actuator"] = atype
             for k in _ACTUATOR_KEYS:
                 if k in a:
-                    point[k] = a[k]
+                    point[k] = a[k] if k in _ACTUATOR_TYPES[atype] else math.nan
         if "sensor_noise" in self.config:
             n = sec("sensor_noise")
             obj = build("sensor_noise", SensorNoise, n, {})
@@ -749,12 +762,20 @@ class Study:
             "dt": p0["dt"],
             "warmup": p0["warmup"],
             "seat": (p0["seat_x"], p0["seat_y"]),
-            "actuator": None if actuator is None else dataclasses.asdict(actuator),
+            "actuator": _actuator_task(actuator),
             "sensor_noise": None if noise is None else dataclasses.asdict(noise),
         }
 
     def __repr__(self) -> str:
         return f"Study({self.n_points} points x {self.n_roads} roads, seed {self.seed})"
+
+
+def _actuator_task(actuator: Any) -> dict[str, Any] | None:
+    """A point's actuator for a worker: its type (a key of ``_ACTUATOR_CLASS``) and fields."""
+    if actuator is None:
+        return None
+    kind = next(k for k, cls in _ACTUATOR_CLASS.items() if type(actuator) is cls)
+    return {"type": kind, **dataclasses.asdict(actuator)}
 
 
 def _is_crg(file: str) -> bool:

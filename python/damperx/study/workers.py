@@ -12,10 +12,10 @@ from typing import Any
 import numpy as np
 
 from ..batch import _run_batch
-from ..actuator import Actuator, SensorNoise
+from ..actuator import SensorNoise
 from ..roads import ProfileRoad
 from ..vehicle import Vehicle
-from .schema import _CONTROLLER_CLASS, _ROAD_CLASS, _section_from_object
+from .schema import _ACTUATOR_CLASS, _CONTROLLER_CLASS, _ROAD_CLASS, _section_from_object
 
 __all__ = ["run_chunk"]
 
@@ -23,6 +23,13 @@ def _build_controller(d: dict[str, Any]) -> Any:
     d = dict(d)
     kind = d.pop("type")
     return _CONTROLLER_CLASS[kind](**d)
+
+
+def _build_actuator(d: dict[str, Any] | None) -> Any:
+    if d is None:
+        return None
+    d = dict(d)
+    return _ACTUATOR_CLASS[d.pop("type")](**d)
 
 
 def _build_road(d: dict[str, Any]) -> Any:
@@ -64,7 +71,7 @@ def _run_call(call: dict[str, Any], threads: int | None) -> Any:
         seat=tuple(call["seat"]),
         lanes=8,
         first_road=call["first_road"],
-        actuator=None if act is None else Actuator(**act),
+        actuator=_build_actuator(act),
         sensor_noise=None if noise is None else SensorNoise(**noise),
         warn=False,  # the sweep warns once, from its own thread, naming the point
     )
