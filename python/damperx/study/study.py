@@ -79,8 +79,8 @@ class Study:
     objects : list of tuple
         One ``(Vehicle, controller, road)`` per point.
     hardware : list of tuple
-        One ``(Actuator, SemiActiveDamper or None, SensorNoise or None)`` per point (None:
-        the ideal actuator, exact measurements).
+        One ``(actuator, sensor_noise)`` per point: an ``Actuator``, a ``SemiActiveDamper``
+        or None (the ideal actuator), and a ``SensorNoise`` or None (exact measurements).
     refused : dict of int to str
         The points the engine refuses (``[run] on_refused = "record"``), each with its reason:
         the error's class, the key it names and its message (an unstable closed loop, a step
@@ -514,6 +514,8 @@ class Study:
             key = "controller"
         elif e.parameter in _VEHICLE_KEYS:
             key = f"vehicle.{e.parameter}"
+        elif e.parameter in _ACTUATOR_TYPES["semi_active"]:  # e.g. a lag the step misses
+            key = f"actuator.{e.parameter}"
         else:
             key = f"run.{e.parameter}"
         text = str(e)
