@@ -17,6 +17,7 @@ import os
 import signal
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -32,9 +33,16 @@ METRICS = ["seat_aw", "force_peak", *[f"clip_fraction_{c}" for c in CORNERS],
            *[f"damper_power_{c}" for c in CORNERS]]  # fmt: skip
 RUN = {"speed": 20.0, "duration": 0.5, "n_roads": 3, "seed": 3}
 ROAD = {"type": "iso8608", "class": "C"}
+#: The paper's car with passive dampers, which the semi-active ones act beside: without any,
+#: groundhook's demand (met, the loop the engine checks for stability) leaves the body's roll
+#: mode undamped and the study would refuse the point.
+CAR = {"csf": 1000.0, "csr": 1000.0}
 
 #: The semi-active study as a TOML text: c_max 2 x {skyhook, groundhook} = 4 points.
 TOML = """
+[vehicle]
+csf = 1000.0
+csr = 1000.0
 [controller]
 type = ["skyhook", "groundhook"]
 c_sky = 2500.0
@@ -57,13 +65,16 @@ response_time = 0.01
 
 
 def _direct(points: list[tuple[object, object]], n_roads: int = 3, seed: int = 3) -> pd.DataFrame:
-    """``damperx.batch`` of each (controller, actuator) on the paper car, class C at 20 m/s,
+    """``damperx.batch`` of each (controller, actuator) on :data:`CAR`, class C at 20 m/s,
     with the warm-up a study gives a random road (1 s) and the study's roads."""
     frames = []
     for p, (ctrl, act) in enumerate(points):
-        b = dx.batch(dx.Vehicle(), ctrl, dx.ISO8608Road("C"), n_roads=n_roads, seed=seed,
-                     speed=20.0, duration=0.5, warmup=1.0, progress=False,
-                     actuator=act)  # fmt: skip
+        with warnings.catch_warnings():  # equality is tested, not stationarity or validity
+            warnings.simplefilter("ignore", dx.NonStationaryWarning)
+            warnings.simplefilter("ignore", dx.ModelValidityWarning)
+            b = dx.batch(dx.Vehicle(**CAR), ctrl, dx.ISO8608Road("C"), n_roads=n_roads,
+                         seed=seed, speed=20.0, duration=0.5, warmup=1.0, progress=False,
+                         actuator=act)  # fmt: skip
         m = b.metrics[METRICS].reset_index(drop=True)
         m.insert(0, "point", p)
         frames.append(m)
@@ -73,8 +84,6 @@ def _direct(points: list[tuple[object, object]], n_roads: int = 3, seed: int = 3
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory):
     """The TOML study, read from its file and swept serially in this process."""
-    import warnings
-
     path = tmp_path_factory.mktemp("semi") / "study.toml"
     path.write_text(TOML)
     with warnings.catch_warnings():
@@ -92,8 +101,7 @@ def test_semi_active_sweep_equals_direct_batches(serial) -> None:
             for law in (dx.Skyhook(c_sky=2500.0), dx.Groundhook(c_ground=1500.0))]  # fmt: skip
     assert study.n_points == 4
     assert [(o[1], h[0]) for o, h in zip(study.objects, study.hardware)] == want
-    with pytest.warns(dx.ModelValidityWarning):  # the paper car's tyres pull (not tested)
-        ref = _direct(want)
+    ref = _direct(want)
     got = res.rows[["point", *METRICS]]
     pd.testing.assert_frame_equal(got, ref, check_exact=True, check_dtype=False)
     # the axes are not silently dropped: the damper clips, and its range changes the result
@@ -144,7 +152,8 @@ def test_workers_equal_the_serial_sweep(serial, tmp_path) -> None:
 def test_actuator_type_axis_equals_direct_batches() -> None:
     # type = [force, semi_active]: the force point ignores c_max (one point, not two), the
     # semi-active points ignore saturation; each equals batch with the actuator built here
-    cfg = {"controller": {"type": "skyhook", "c_sky": 2500.0}, "road": ROAD, "run": RUN,
+    cfg = {"vehicle": CAR, "controller": {"type": "skyhook", "c_sky": 2500.0}, "road": ROAD,
+           "run": RUN,
            "actuator": {"type": ["force", "semi_active"], "saturation": 1050.0,
                         "c_max": [2000.0, 4000.0]}}  # fmt: skip
     study = dx.Study(cfg)
@@ -171,7 +180,7 @@ def test_hook_laws_make_the_points_their_fields_ask_for() -> None:
     # ignored), hybrid 2 c_sky x 2 alpha; and the controllers built here
     cfg = {"controller": {"type": ["skyhook", "groundhook", "hybrid"], "c_sky": [1000.0, 3000.0],
                           "c_ground": 2000.0, "alpha": [0.25, 0.75]},
-           "road": ROAD, "run": RUN}  # fmt: skip
+           "vehicle": CAR, "road": ROAD, "run": RUN}  # fmt: skip
     study = dx.Study(cfg)
     want = [dx.Skyhook(1000.0), dx.Skyhook(3000.0), dx.Groundhook(2000.0),
             *[dx.Hybrid(c_sky=c, c_ground=2000.0, alpha=a) for c in (1000.0, 3000.0)
@@ -185,8 +194,8 @@ def test_hook_laws_make_the_points_their_fields_ask_for() -> None:
     for obj, text in ((dx.Groundhook(1200.0), {"type": "groundhook", "c_ground": 1200.0}),
                       (dx.Hybrid(1000.0, 2000.0, 0.3),
                        {"type": "hybrid", "c_sky": 1000.0, "c_ground": 2000.0, "alpha": 0.3})):
-        a = dx.Study({"controller": obj, "road": ROAD, "run": RUN})
-        b = dx.Study({"controller": text, "road": ROAD, "run": RUN})
+        a = dx.Study({"vehicle": CAR, "controller": obj, "road": ROAD, "run": RUN})
+        b = dx.Study({"vehicle": CAR, "controller": text, "road": ROAD, "run": RUN})
         assert a.hash == b.hash and a.points == b.points and a.objects[0][1] == obj
 
 
