@@ -228,11 +228,24 @@ def test_bad_keys_name_the_key(section: dict, key: str) -> None:
 
 
 def test_c_min_above_c_max_names_the_keys() -> None:
-    with pytest.raises(dx.ParameterError, match=r"actuator\.c_m(in|ax)") as exc:
+    with pytest.raises(dx.ParameterError, match=r"actuator\.c_max") as exc:
         dx.Study({"road": ROAD, "run": RUN,
                   "actuator": {"type": "semi_active", "c_min": 5000.0, "c_max": 3000.0}})
-    assert exc.value.parameter in ("actuator.c_min", "actuator.c_max")
-    assert "5000" in str(exc.value) and "3000" in str(exc.value)
+    assert exc.value.parameter == "actuator.c_max"
+    assert "c_max >= c_min = 5000" in str(exc.value)
+
+
+def test_a_c_max_the_step_cannot_integrate_is_a_refused_point() -> None:
+    # the engine's step check at c_max (a passive damper of c_max beside the car's own, RK4 at
+    # dt = 1 ms): 1e7 N s/m needs dt ~1e-5 s; the study records the point, naming the key
+    cfg = {"road": ROAD, "run": RUN, "actuator": {"type": "semi_active",
+                                                   "c_max": [2000.0, 1e7]}}  # fmt: skip
+    study = dx.Study(cfg)
+    assert list(study.refused) == [1]
+    assert study.refused[1].startswith("ParameterError (actuator.c_max)")
+    with pytest.raises(dx.ParameterError, match="at point 1") as exc:
+        dx.Study({**cfg, "run": {**RUN, "on_refused": "error"}})
+    assert exc.value.parameter == "actuator.c_max"
 
 
 def test_a_wrong_type_key_says_which_type_has_it() -> None:
