@@ -66,7 +66,7 @@ The controller types are ``damperx.Passive``, ``PD`` (``kp``, ``kd``), ``LMFC`` 
 
 Points differing only in a field their controller type ignores (``km`` of a skyhook point,
 ``c_sky`` of an LMFC or groundhook point) are one point, and the ignored field's column is NaN
-in their rows. The same holds for the ``[actuator]`` section's ``type``:
+in their rows. The same holds for the ``[actuator]`` section's ``type``::
 
     [actuator]
     type = "semi_active"               # force (the default) | semi_active
