@@ -236,7 +236,8 @@ EXAMPLE_STUDY = """\
 [vehicle]                # damperx.Vehicle fields, SI (ms kg, ksf N/m, ...)
 ms = [1200.0, 1500.0, 1800.0]
 [controller]
-type = "lmfc"            # passive | pd | lmfc | skyhook (c_sky) | lti ; bm defaults to -am
+type = "lmfc"            # passive | pd | lmfc | lti | skyhook (c_sky) | groundhook
+                         # (c_ground) | hybrid (c_sky, c_ground, alpha) ; bm defaults to -am
 km = [-17.1, -10.0]
 [road]
 type = "iso8608"         # iso8608 | sine | bump | flat | profile (file = "road.csv" or .crg)
@@ -249,6 +250,7 @@ n_roads = 20             # roads per point (the same roads for every point)
 seed = 7
 [actuator]               # optional, absent = the paper's ideal actuator
 saturation = [1050.0, inf]   # N (inf: no limit); also bandwidth (Hz), rate_limit (N/s)
+# or type = "semi_active": c_min, c_max (N s/m), response_time (s) (SemiActiveDamper)
 [sensor_noise]           # optional RMS of the measured body states
 heave_rate = 0.02        # m/s; also heave, pitch, pitch_rate, roll, roll_rate, bandwidth (Hz)
 """
