@@ -265,6 +265,13 @@ impl Damper {
         h
     }
 
+    /// The steepest slope anywhere on the curve (its extrapolated ends included), N s/m: the
+    /// fastest a run can find the damper, which bounds the step RK4 needs
+    /// (`crate::linear::check_step`).
+    pub fn max_slope(&self) -> f64 {
+        (0..self.n - 1).map(|k| self.slope(k)).fold(0.0, f64::max)
+    }
+
     /// Slope at `v = 0`, N s/m: the mean of the two sides' where the curve has a kink there.
     pub fn small_signal_rate(&self) -> f64 {
         let h = self.hinges();
@@ -346,7 +353,10 @@ mod tests {
                 f += ds * (v - b).min(0.0);
             }
             let want = d.force_at(v);
-            assert!((f - want).abs() <= 1e-9 * want.abs().max(1.0), "{v}: {f} vs {want}");
+            assert!(
+                (f - want).abs() <= 1e-9 * want.abs().max(1.0),
+                "{v}: {f} vs {want}"
+            );
         }
     }
 
@@ -368,7 +378,10 @@ mod tests {
                 rate += slope * w;
                 mean += d.force_at(v) * w;
             }
-            assert!((d.gaussian_rate(sigma) - rate).abs() < 1e-3 * rate, "{sigma}");
+            assert!(
+                (d.gaussian_rate(sigma) - rate).abs() < 1e-3 * rate,
+                "{sigma}"
+            );
             let scale = 3000.0 * sigma;
             assert!(
                 (d.gaussian_mean_force(sigma) - mean).abs() < 1e-5 * scale,
@@ -385,9 +398,13 @@ mod tests {
         let falling = Damper::new(&[-1.0, 0.0, 0.5, 1.0], &[-1.0, 0.0, 2.0, 1.5]);
         let msg = falling.unwrap_err().to_string();
         assert!(msg.contains("force") && msg.contains("point 3"), "{msg}");
-        let preload = Damper::new(&[0.0, 1.0], &[10.0, 20.0]).unwrap_err().to_string();
+        let preload = Damper::new(&[0.0, 1.0], &[10.0, 20.0])
+            .unwrap_err()
+            .to_string();
         assert!(preload.contains("(0, 0)"), "{preload}");
-        let unordered = Damper::new(&[0.0, 0.0], &[0.0, 1.0]).unwrap_err().to_string();
+        let unordered = Damper::new(&[0.0, 0.0], &[0.0, 1.0])
+            .unwrap_err()
+            .to_string();
         assert!(unordered.contains("velocity"), "{unordered}");
         assert!(Damper::new(&[0.0; 18], &[0.0; 18]).is_err());
         assert!(Damper::bilinear(1.0, 2.0, None, Some(1.0), None).is_err());

@@ -487,6 +487,10 @@ pub(crate) fn eigenvector(a: &DMatrix<f64>, lambda: (f64, f64)) -> Option<Vec<Co
 
 /// Refuses an unstable closed loop ([`check_stable`]) and then a step outside RK4's stability
 /// region for some closed-loop mode, naming the mode. Every run and batch passes it first.
+///
+/// A car with damper curves is checked twice: as [`Vehicle::linearised`] (each curve at its
+/// small-signal rate, whose loop must be stable) and then, for the step only, with each curve
+/// replaced by its steepest slope ([`check_damper_step`]), since a run can be on that segment.
 pub fn check_step(
     vehicle: &Vehicle,
     controller: &Controller,
@@ -496,6 +500,71 @@ pub fn check_step(
     let ss = state_space_with(vehicle, controller, actuator)?;
     let ev = eigenvalues_of(DMatrix::from_row_slice(ss.n, ss.n, &ss.a))?;
     stable_or_error(&ss, controller, actuator, &ev)?;
+    rk4_step_ok(vehicle, controller, actuator, &ev, dt)?;
+    check_damper_step(vehicle, controller, actuator, dt)
+}
+
+/// Refuses a damper curve too steep somewhere for RK4 at `dt`, naming `damper_front` or
+/// `damper_rear`: the step check on the loop with that axle's curve at its steepest slope
+/// ([`Damper::max_slope`](crate::damper::Damper::max_slope)), the other at its small-signal
+/// rate, then both steep. A damper's rate moves the eigenvalues far more towards larger
+/// `|lambda|` when it grows than when it falls (a flatter segment only takes damping away,
+/// leaving `|lambda|` near the undamped frequencies the small-signal check already bounds),
+/// so the steepest slope is the case to check. Its stability is not asked here: a
+/// piecewise-linear loop is not stable because its pieces are, nor unstable because one is
+/// not; the small-signal loop's stability is what [`check_step`] refuses on.
+pub fn check_damper_step(
+    vehicle: &Vehicle,
+    controller: &Controller,
+    actuator: &Actuator,
+    dt: f64,
+) -> Result<()> {
+    if !vehicle.has_damper_curves() {
+        return Ok(());
+    }
+    let lin = vehicle.linearised();
+    let [front, rear] = vehicle.damper_curves();
+    let (steep_f, steep_r) = (front.max_slope(), rear.max_slope());
+    let cases = [
+        ("damper_front", steep_f, lin.csr, steep_f, false),
+        ("damper_rear", lin.csf, steep_r, steep_r, false),
+        ("damper_front", steep_f, steep_r, steep_f, true),
+    ];
+    for (name, csf, csr, slope, both) in cases {
+        let steep = Vehicle { csf, csr, ..lin };
+        let ss = state_space_with(&steep, controller, actuator)?;
+        let ev = eigenvalues_of(DMatrix::from_row_slice(ss.n, ss.n, &ss.a))?;
+        if let Err(Error::StepTooLarge {
+            max_dt, mode, rate, ..
+        }) = rk4_step_ok(&steep, controller, actuator, &ev, dt)
+        {
+            let what = if both {
+                "damper_front and damper_rear at their steepest slopes".to_string()
+            } else {
+                format!("{name} at its steepest slope, {slope} N s/m,")
+            };
+            return Err(Error::invalid(
+                name,
+                format!("a curve whose steepest slope is {slope} N s/m"),
+                format!(
+                    "a curve RK4 can integrate at dt = {dt} s: with {what} the {mode} mode \
+                     ({rate:.1} rad/s) needs dt <= {max_dt:.3e} s; soften the curve's steepest \
+                     segment or lower dt"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The RK4 step check of a loop whose eigenvalues are `ev` (see [`check_step`]).
+fn rk4_step_ok(
+    vehicle: &Vehicle,
+    controller: &Controller,
+    actuator: &Actuator,
+    ev: &[(f64, f64)],
+    dt: f64,
+) -> Result<()> {
     let Some(&(re, im)) = ev
         .iter()
         .max_by(|p, q| p.0.hypot(p.1).total_cmp(&q.0.hypot(q.1)))

@@ -10,6 +10,7 @@ from . import (
     actuator,
     comfort,
     crg,
+    damper,
     facts,
     labelled,
     linear,
@@ -33,6 +34,7 @@ from .errors import (
     DivergenceError,
     NonStationaryWarning,
     ModelValidityWarning,
+    LinearisationWarning,
     MissingDependencyError,
     ParameterError,
     StepSizeError,
@@ -42,6 +44,7 @@ from .errors import (
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, RoadExtentWarning, SineRoad
 from .run import CORNERS, STATE_NAMES, Run, simulate
 from .vehicle import Vehicle
+from .damper import Damper
 
 __all__ = [
     "__version__",
@@ -49,6 +52,7 @@ __all__ = [
     "DEFAULT_NOISE_BANDWIDTH",
     "STABILITY_TOLERANCE",
     "Vehicle",
+    "Damper",
     "Passive",
     "PD",
     "LMFC",
@@ -100,6 +104,7 @@ __all__ = [
     "TooLargeError",
     "DivergenceError",
     "ModelValidityWarning",
+    "LinearisationWarning",
     "MissingDependencyError",
 ]
 from . import study

@@ -18,7 +18,7 @@ F64 = npt.NDArray[np.float64]
 # The module's runtime names; the TypedDicts and aliases below exist only for type checkers
 # (listed in .ci/stubtest-allowlist).
 __all__ = [
-    "Vehicle", "Controller", "Road",
+    "Vehicle", "Controller", "Road", "Damper",
     "road_grid", "coherency", "check_actuator", "check_sensor_noise", "check_reference",
     "simulate", "check_batch", "batch", "replay", "interpolation_gain", "footprint_gain",
     "state_space", "eigenvalues", "force_input", "control_plant",
@@ -82,6 +82,14 @@ class VehicleSpec(TypedDict):
     arb_front: float
     arb_rear: float
     tyre_footprint: float
+    damper_front: DamperSpec | None
+    damper_rear: DamperSpec | None
+
+class DamperSpec(TypedDict):
+    """``dataclasses.asdict(damperx.Damper(...))``: the table, m/s and N."""
+
+    velocity: list[float] | tuple[float, ...]
+    force: list[float] | tuple[float, ...]
 
 class PassiveSpec(TypedDict):
     kind: Literal["passive"]
@@ -219,6 +227,31 @@ class BatchNotes(_BatchNotesRequired, total=False):
 class Vehicle:
     def __new__(cls, spec: VehicleSpec) -> Vehicle: ...
     def static_wheel_load(self) -> list[float]: ...
+
+@final
+class Damper:
+    def __new__(cls, velocity: list[float], force: list[float]) -> Damper: ...
+    @staticmethod
+    def linear(c: float) -> Damper: ...
+    @staticmethod
+    def bilinear(
+        c_compression: float,
+        c_rebound: float,
+        knee_velocity: float | None = None,
+        c_compression_high: float | None = None,
+        c_rebound_high: float | None = None,
+    ) -> Damper: ...
+    @property
+    def velocity(self) -> list[float]: ...
+    @property
+    def force(self) -> list[float]: ...
+    def force_at(self, v: F64) -> F64: ...
+    def small_signal_rate(self) -> float: ...
+    def gaussian_rate(self, sigma: float) -> float: ...
+    def gaussian_mean_force(self, sigma: float) -> float: ...
+    def is_linear(self) -> bool: ...
+    def max_slope(self) -> float: ...
+    def hinges(self) -> tuple[float, float, list[tuple[float, float]], list[tuple[float, float]]]: ...
 
 @final
 class Controller:

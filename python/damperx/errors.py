@@ -20,6 +20,7 @@ __all__ = [
     "DivergenceError",
     "NonStationaryWarning",
     "ModelValidityWarning",
+    "LinearisationWarning",
     "MissingDependencyError",
 ]
 
@@ -73,6 +74,13 @@ class NonStationaryWarning(UserWarning):
 class ModelValidityWarning(UserWarning):
     """A result computed outside the model's range of validity (e.g. a linear tyre that
     pulls the wheel onto the road): the numbers are those of the model, not of a car."""
+
+
+class LinearisationWarning(UserWarning):
+    """A linear analysis (``damperx.linear``) of a car with a damper curve that is not a
+    straight line: the curve was replaced by one rate, which the message names with its value
+    (the small-signal slope at ``v = 0``), so the result describes the car only for damper
+    velocities small enough to stay on the curve's middle segments."""
 
 
 class MissingDependencyError(DamperxError, ImportError):

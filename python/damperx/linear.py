@@ -6,10 +6,19 @@ two-track road with the exact wheelbase delay, closed-loop modes, and the exact 
 RMS of every output on an ISO 8608 road (a spectral integral, no simulation). Any controller
 the engine linearises works unchanged, since only ``state_space`` is asked. pandas and
 matplotlib are imported when a table or a figure is made (``import damperx`` stays light).
+
+What is linearised: the model here is the car with every wheel on the road, every suspension
+within its travel limit, and every damper curve (``Vehicle.damper_front``/``damper_rear``)
+replaced by one rate per axle. By default that is the curve's small-signal rate, its slope at
+``v = 0`` (:attr:`damperx.Damper.small_signal_rate`), and every entry point given a curve that
+is not a straight line warns (:class:`~damperx.LinearisationWarning`, naming each curve and
+its rate). :func:`random_response` with ``linearise="gaussian"`` instead uses each curve's
+Gaussian-equivalent rate at the response's own damper velocities, iterated to a fixed point.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from collections.abc import Sequence
@@ -21,7 +30,7 @@ import numpy as np
 from . import _native
 from .controllers import LMFC, LTI_MEASUREMENTS, PD, Controller, LTIController, Passive
 from .controllers import _require_control
-from .errors import check_real, param_error
+from .errors import DamperxError, LinearisationWarning, check_real, param_error
 from .roads import ISO8608Road
 from .facts import (
     CORNERS,
@@ -34,7 +43,7 @@ from .facts import (
     STATE_NAMES,
 )
 from .units import current_name
-from .vehicle import Vehicle
+from .vehicle import DAMPER_FIELDS, Vehicle
 
 __all__ = [
     "state_space",
@@ -52,6 +61,9 @@ __all__ = [
     "footprint_gain",
     "road_gd_n0",
     "WEAK_DAMPING",
+    "LINEARISE",
+    "GAUSSIAN_TOLERANCE",
+    "GAUSSIAN_MAX_ITERATIONS",
     "plot_frequency_response",
     "to_control",
     "wheelbase_delay",
@@ -71,6 +83,31 @@ _UNITS = ("m", "rad", "rad", "m/s^2", "rad/s^2", "rad/s^2", "m/s^2") + ("m",) * 
 
 #: Damping ratio below which a mode is flagged weakly damped.
 WEAK_DAMPING = 0.05
+
+#: How :func:`random_response` replaces a damper curve by one rate.
+LINEARISE = ("small_signal", "gaussian")
+#: The Gaussian fixed point stops when no axle's rate moves by more than this share of it
+#: between two iterations.
+GAUSSIAN_TOLERANCE = 1e-6
+#: Iterations after which a Gaussian fixed point that has not converged is an error.
+GAUSSIAN_MAX_ITERATIONS = 50
+
+
+def _warn_linearised(car: Any, advice: str = "", stacklevel: int = 3) -> None:
+    """``LinearisationWarning`` when ``car`` has damper curves that are not straight lines,
+    naming each with the small-signal rate the linear model puts in its place."""
+    if not isinstance(car, Vehicle):
+        return
+    curves = car.nonlinear_dampers
+    if not curves:
+        return
+    parts = [f"{name} at its small-signal rate {d.small_signal_rate:.6g} N s/m" for name, d in curves.items()]
+    warnings.warn(
+        f"linearised {' and '.join(parts)} (the slope at v = 0): the linear model describes "
+        f"the car only while its damper velocities stay on the curve's middle segments{advice}",
+        LinearisationWarning,
+        stacklevel=stacklevel,
+    )
 
 
 def _check_pair(vehicle: Any, controller: Any) -> None:
@@ -104,12 +141,22 @@ def state_space(vehicle: Vehicle, controller: Controller) -> dict[str, np.ndarra
     Returns
     -------
     dict with "A" (n, n), "B" (n, 14), "C_force" (4, n), "D_force" (4, 14).
+
+    Damper curves enter at their small-signal rate (``LinearisationWarning`` unless they are
+    straight lines).
     """
+    _warn_linearised(vehicle)
+    return _state_space(vehicle, controller)
+
+
+def _state_space(vehicle: Vehicle, controller: Controller) -> dict[str, np.ndarray]:
     return dict(_native.state_space(vehicle._to_native(), controller._to_native()))
 
 
 def eigenvalues(vehicle: Vehicle, controller: Controller) -> np.ndarray:
-    """Closed-loop eigenvalues, rad/s (complex array)."""
+    """Closed-loop eigenvalues, rad/s (complex array); damper curves at their small-signal
+    rate (``LinearisationWarning`` unless straight)."""
+    _warn_linearised(vehicle)
     pairs = _native.eigenvalues(vehicle._to_native(), controller._to_native())
     return np.array([complex(re, im) for re, im in pairs])
 
@@ -198,9 +245,17 @@ def outputs(
     -------
     Outputs
     """
+    _warn_linearised(car)
+    return _outputs(car, controller, seat)
+
+
+def _outputs(
+    car: Vehicle, controller: Controller, seat: tuple[float, float] = DEFAULT_SEAT
+) -> Outputs:
+    """:func:`outputs` without the warning (for the entry points that give their own)."""
     _check_pair(car, controller)
     sx, sy = check_real("seat x", seat[0]), check_real("seat y", seat[1])
-    ss = state_space(car, controller)
+    ss = _state_space(car, controller)
     A, B = np.asarray(ss["A"], float), np.asarray(ss["B"], float)
     n = A.shape[0]
     lever = np.array([-car.a, -car.a, car.b, car.b])
@@ -224,7 +279,6 @@ def outputs(
     return Outputs(OUTPUT_NAMES, _UNITS, C, D, A, B)
 
 
-_outputs = outputs  # for functions whose ``outputs`` parameter shadows the name
 
 
 # --------------------------------------------------------------------------------------------
@@ -338,8 +392,22 @@ def frequency_response(
     -------
     pandas.DataFrame
         Complex responses (output unit per metre of road), index ``f_hz``, one column per
-        output.
+        output. Damper curves enter at their small-signal rate (``LinearisationWarning``
+        unless straight).
     """
+    _warn_linearised(car)
+    return _frequency_response(car, controller, f, speed, excitation, outputs, seat)
+
+
+def _frequency_response(
+    car: Vehicle,
+    controller: Controller,
+    f: Any,
+    speed: float,
+    excitation: Any,
+    outputs: Sequence[str] | None,
+    seat: tuple[float, float],
+) -> Any:
     import pandas as pd
 
     out = _outputs(car, controller, seat).select(outputs)
@@ -388,8 +456,9 @@ def modes(car: Vehicle, controller: Controller, weak: float = WEAK_DAMPING) -> A
     import pandas as pd
 
     _check_pair(car, controller)
+    _warn_linearised(car)
     weak = check_real("weak", weak)
-    A = np.asarray(state_space(car, controller)["A"], float)
+    A = np.asarray(_state_space(car, controller)["A"], float)
     n = A.shape[0]
     lam, V = np.linalg.eig(A)
     try:
@@ -555,6 +624,18 @@ class RandomResponse:
         grid factor and the tyre footprint's ``sinc^2``).
     coherency : ndarray
         Left/right coherency at ``f``.
+    damper_rates : dict
+        The rate (N s/m) each damper curve of the car was replaced by, by field name
+        (``damper_front``, ``damper_rear``; only the curves that are not straight lines):
+        their small-signal or Gaussian-equivalent rates (``linearise``).
+    linearise : str
+        How the curves were linearised: ``"small_signal"`` or ``"gaussian"``.
+    damper_mean_force : dict
+        With ``linearise="gaussian"``: each curve's mean force ``E[Fd(v)]`` (N, per corner,
+        the mean of the axle's two) at the fixed point, which the RMS values leave out (it
+        shifts the mean position of an asymmetric damper's car). Empty otherwise.
+    iterations : int
+        Iterations the Gaussian fixed point took (0 otherwise).
     """
 
     rms: Any
@@ -565,6 +646,10 @@ class RandomResponse:
     psd: Any
     road_psd: np.ndarray
     coherency: np.ndarray
+    damper_rates: dict[str, float] = dataclasses.field(default_factory=dict)
+    linearise: str = "small_signal"
+    damper_mean_force: dict[str, float] = dataclasses.field(default_factory=dict)
+    iterations: int = 0
 
     def metrics(self) -> Any:
         """The results under ``damperx.batch`` metric names (``heave_rms``,
@@ -592,6 +677,7 @@ def random_response(
     grid_dx: float | None = None,
     seat: tuple[float, float] = DEFAULT_SEAT,
     interpolated: bool = True,
+    linearise: str = "small_signal",
 ) -> RandomResponse:
     """Exact stationary RMS of each output on an ISO 8608 two-track road (no simulation).
 
@@ -634,6 +720,22 @@ def random_response(
         False: the continuous ISO 8608 spectrum, without the grid factor.
     seat : (float, float)
         Seat position for ``seat_accel`` and ``seat_aw``, m.
+    linearise : {"small_signal", "gaussian"}
+        How a damper curve (``car.damper_front``, ``damper_rear``) becomes one rate per axle
+        (:attr:`RandomResponse.damper_rates` says which rates were used).
+        ``"small_signal"`` (default): its slope at ``v = 0``; a curve that is not a straight
+        line then warns (``LinearisationWarning``). ``"gaussian"``: its statistical
+        (Gaussian-equivalent) linearisation ``c_eq = E[Fd'(v)]`` for a damper velocity
+        ``v ~ N(0, sigma^2)`` (:meth:`damperx.Damper.gaussian_rate`), ``sigma`` the
+        response's own RMS suspension velocity at that corner; an axle's rate is the mean of
+        its two corners' ``c_eq``. Starting from the small-signal rates, rates and response
+        are iterated to a fixed point, until no rate moves by more than
+        :data:`GAUSSIAN_TOLERANCE` (1e-6) of itself, for at most
+        :data:`GAUSSIAN_MAX_ITERATIONS` (50) iterations. The response is that of the linear car
+        at the fixed point: the mean force an asymmetric curve adds
+        (:meth:`~damperx.Damper.gaussian_mean_force`, reported in
+        :attr:`RandomResponse.damper_mean_force`) shifts the car's mean position, which the
+        RMS values here leave out.
 
     Returns
     -------
@@ -642,15 +744,113 @@ def random_response(
     Raises
     ------
     ParameterError
-        Invalid inputs, or a closed loop that is not asymptotically stable (parameter
-        ``controller``): its stationary response does not exist.
+        Invalid inputs (``linearise`` not one of :data:`LINEARISE`), or a closed loop that
+        is not asymptotically stable (parameter ``controller``): its stationary response does
+        not exist.
+    DamperxError
+        ``linearise="gaussian"`` whose iteration did not converge (the message gives the last
+        rates).
     """
+    if linearise not in LINEARISE:
+        raise param_error(
+            "linearise",
+            f"linearise = {linearise!r} is invalid: expected one of {', '.join(map(repr, LINEARISE))}",
+        )
+    args = (road, speed, outputs, f_max, grid_dx, seat, interpolated)
+    curves = car.nonlinear_dampers if isinstance(car, Vehicle) else {}
+    if linearise == "small_signal" or not curves:
+        if linearise == "small_signal":
+            _warn_linearised(car, "; random_response(linearise='gaussian') uses the rate the "
+                             "response's own damper velocities see")  # fmt: skip
+        resp, _ = _random_response(car, controller, *args)
+        rates = {name: d.small_signal_rate for name, d in curves.items()}
+        return dataclasses.replace(resp, damper_rates=rates, linearise=linearise)
+    return _gaussian_response(car, controller, curves, args)
+
+
+def _gaussian_response(
+    car: Vehicle, controller: Controller, curves: dict[str, Any], args: tuple[Any, ...]
+) -> RandomResponse:
+    """:func:`random_response` at the fixed point of the Gaussian-equivalent rates."""
+    linear = {name: car.damper_curves[k] for k, name in enumerate(DAMPER_FIELDS)}
+    rates = {name: d.small_signal_rate for name, d in linear.items()}
+    road, speed, _, f_max, grid_dx, seat, interpolated = args
+    sigma = np.zeros(4)
+    for iteration in range(1, GAUSSIAN_MAX_ITERATIONS + 1):
+        lin = _with_rates(car, rates)
+        _, sigma = _random_response(lin, controller, road, speed, ["heave"], f_max, grid_dx,
+                                    seat, interpolated, damper_velocity=True)  # fmt: skip
+        new = dict(rates)
+        for name, d in curves.items():
+            corners = sigma[:2] if name == "damper_front" else sigma[2:]
+            new[name] = 0.5 * sum(d.gaussian_rate(float(sg)) for sg in corners)
+        moved = max(abs(new[n] - rates[n]) / max(abs(new[n]), 1e-300) for n in curves)
+        rates = new
+        if moved <= GAUSSIAN_TOLERANCE:
+            break
+    else:
+        shown = ", ".join(f"{n} {rates[n]:.6g} N s/m" for n in curves)
+        raise DamperxError(
+            f"random_response(linearise='gaussian') did not converge in "
+            f"{GAUSSIAN_MAX_ITERATIONS} iterations (last rates {shown}, still moving by "
+            f"{moved:.2e} of themselves): use linearise='small_signal' or damperx.batch"
+        )
+    resp, sigma = _random_response(_with_rates(car, rates), controller, *args,
+                                   damper_velocity=True)  # fmt: skip
+    mean = {}
+    for name, d in curves.items():
+        corners = sigma[:2] if name == "damper_front" else sigma[2:]
+        mean[name] = 0.5 * sum(d.gaussian_mean_force(float(sg)) for sg in corners)
+    return dataclasses.replace(
+        resp,
+        damper_rates={n: rates[n] for n in curves},
+        damper_mean_force=mean,
+        linearise="gaussian",
+        iterations=iteration,
+    )
+
+
+def _with_rates(car: Vehicle, rates: dict[str, float]) -> Vehicle:
+    """``car`` with each damper curve replaced by the linear rate ``rates[field]``."""
+    changes: dict[str, Any] = {}
+    for name, rate_field in DAMPER_FIELDS.items():
+        if getattr(car, name) is not None:
+            changes[name] = None
+            changes[rate_field] = rates[name]
+    return car.replace(**changes)
+
+
+def _random_response(
+    car: Vehicle,
+    controller: Controller,
+    road: ISO8608Road,
+    speed: float,
+    outputs: Sequence[str] | None,
+    f_max: float | None,
+    grid_dx: float | None,
+    seat: tuple[float, float],
+    interpolated: bool,
+    damper_velocity: bool = False,
+) -> tuple[RandomResponse, np.ndarray]:
+    """:func:`random_response` of the linear model without the warning; with
+    ``damper_velocity``, also the RMS suspension velocity of each corner (m/s)."""
     import pandas as pd
 
     if not isinstance(road, ISO8608Road):
         raise param_error("road", f"road must be an ISO8608Road, got {type(road).__name__}")
     full = _outputs(car, controller, seat)
     out = full.select(outputs)
+    n_rates = 0
+    if damper_velocity:  # d(zb_i - zu_i)/dt = dz + l_i dtheta + s_i dphi - dzu_i
+        rows = np.zeros((4, out.A.shape[0]))
+        lever = np.array([-car.a, -car.a, car.b, car.b])
+        side = np.array([car.track / 2, -car.track / 2, car.track / 2, -car.track / 2])
+        for i in range(4):
+            rows[i, 1], rows[i, 3], rows[i, 5], rows[i, 7 + 2 * i] = 1.0, lever[i], side[i], -1.0
+        n_rates = 4
+        out = Outputs(out.names + tuple(f"damper_velocity_{c}" for c in CORNERS),
+                      out.units + ("m/s",) * 4, np.vstack([out.C, rows]),
+                      np.vstack([out.D, np.zeros((4, out.D.shape[1]))]), out.A, out.B)  # fmt: skip
     v = _positive("speed", speed)
     lo, hi = v * road.n_min, v * road.n_max
     if f_max is not None:
@@ -671,7 +871,8 @@ def random_response(
         raise param_error(
             "controller",
             f"the closed loop is not asymptotically stable (eigenvalue {worst:.4g} rad/s): "
-            "there is no stationary response; add dampers (csf, csr, ct) or control",
+            "there is no stationary response; add dampers (csf, csr, damper_front, "
+            "damper_rear, ct) or control",
         )
     width = road.track_width if road.track_width is not None else car.track
     ends = _breakpoints(lo, hi, lam, v / car.wheelbase)
@@ -710,6 +911,10 @@ def random_response(
 
     ms8, wms8, f, wq, S, (G, rho) = mean_squares(8)
     ms4, wms4, *_ = mean_squares(4)
+    keep = len(out.names) - n_rates
+    sigma = np.sqrt(ms8[keep:])
+    ms8, ms4, S = ms8[:keep], ms4[:keep], S[:, :keep]
+    out = Outputs(out.names[:keep], out.units[:keep], out.C[:keep], out.D[:keep], out.A, out.B)
     order = np.argsort(f, kind="stable")
 
     def rel(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -726,7 +931,8 @@ def random_response(
             wms8[0] + (K_PITCH**2) * wms8[1] + (K_ROLL**2) * wms8[2]
         )
     psd = pd.DataFrame(S[order], index=pd.Index(f[order], name="f_hz"), columns=list(out.names))
-    return RandomResponse(rms, weighted, err, f[order], wq[order], psd, G[order], rho[order])
+    resp = RandomResponse(rms, weighted, err, f[order], wq[order], psd, G[order], rho[order])
+    return resp, sigma
 
 
 def road_gd_n0(road: ISO8608Road) -> float:
@@ -788,8 +994,9 @@ def plot_frequency_response(
     fig = Figure(figsize=(4.0 * len(outputs), 3.2 * rows), layout="constrained")
     axes = fig.subplots(rows, len(outputs), squeeze=False, sharex=True)
     units = dict(zip(OUTPUT_NAMES, _UNITS))
+    _warn_linearised(car)
     for label, ctrl in controllers.items():
-        resp = frequency_response(car, ctrl, fr, speed, excitation, list(outputs), seat)
+        resp = _frequency_response(car, ctrl, fr, speed, excitation, list(outputs), seat)
         for j, name in enumerate(outputs):
             axes[0, j].loglog(fr, np.abs(resp[name].to_numpy()), label=label)
             if phase:
@@ -863,6 +1070,7 @@ def to_control(
 
     ctrl = Passive() if controller is None else controller
     _check_pair(car, ctrl)
+    _warn_linearised(car)
     known = [m for m, _ in LTI_MEASUREMENTS]
     if measurements is None:
         meas = known

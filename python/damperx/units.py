@@ -49,6 +49,10 @@ _PARAMETER_COLUMNS = {
     "mu_front": "kg", "mu_rear": "kg", "kt_front": "N/m", "kt_rear": "N/m",
     "ct_front": "N s/m", "ct_rear": "N s/m", "arb_front": "N m/rad", "arb_rear": "N m/rad",
     "tyre_footprint": "m",
+    **{f"damper_{axle}_{k}": "m/s" if k == "knee_velocity" else "N s/m"
+       for axle in ("front", "rear")
+       for k in ("c_compression", "c_rebound", "knee_velocity", "c_compression_high",
+                 "c_rebound_high")},
     # controller
     "controller": "", "kp": "1/s^2", "kd": "1/s", "am": "1/s", "bm": "1/s", "km": "1",
     "c_sky": "N s/m",

@@ -1,8 +1,8 @@
 """Full-car parameters (the paper's Table 1 by default), with the physical limits of
 MODEL.md's "Where the linear model stops being true" (a unilateral tyre and a travel limit
-with bump stops) and the linear hardware of its "Real suspension hardware" (anti-roll bars,
-wheels and tyres that differ front to rear, a tyre footprint), all off by default as in the
-paper."""
+with bump stops) and the hardware of its "Real suspension hardware" (damper curves, anti-roll
+bars, wheels and tyres that differ front to rear, a tyre footprint), all off by default as in
+the paper; :meth:`Vehicle.sedan` is a realistic car built on the paper's body and wheels."""
 
 from __future__ import annotations
 
@@ -14,16 +14,21 @@ import numpy as np
 
 from . import _native
 from .checks import NativeHandle
+from .damper import Damper
 from .errors import check_real, param_error
 from .facts import TYRE_MODELS
 
-__all__ = ["Vehicle", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS", "PER_AXLE"]
+__all__ = ["Vehicle", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS", "PER_AXLE", "DAMPER_FIELDS"]
 
 #: A value per axle: one number for both, or a ``(front, rear)`` pair.
 PerAxle = float | tuple[float, float]
 
 #: The fields that take a value per axle.
 PER_AXLE = ("mu", "kt", "ct")
+
+#: The fields that take a :class:`~damperx.Damper` curve (or None), and the linear rate each
+#: one replaces.
+DAMPER_FIELDS = {"damper_front": "csf", "damper_rear": "csr"}
 
 #: Default bump-stop stiffness, N/m: ten times the paper's rear spring, far stiffer than the
 #: spring but softer than the tyre (see ``Vehicle``).
@@ -52,6 +57,13 @@ class Vehicle(NativeHandle):
         Track width, m.
     csf, csr : float
         Optional passive damper rate, front and rear, N s/m (0 in the paper).
+    damper_front, damper_rear : Damper or None
+        The front and rear dampers' force-velocity curve (:class:`damperx.Damper`, per
+        corner), in place of ``csf`` / ``csr`` (None: the linear rate). The kernel evaluates
+        the curve exactly; ``damperx.linear`` uses its small-signal rate (and warns,
+        ``LinearisationWarning``, when the curve is not a straight line) or, in
+        ``random_response(linearise="gaussian")``, its Gaussian-equivalent rate. A curve and a
+        nonzero ``csf`` (``csr``) on one axle is an error naming both.
     ct : float or (float, float)
         Optional tyre damping, N s/m (0 in the paper), for both axles or ``(front, rear)``.
     tyre : {"linear", "unilateral"}
@@ -91,7 +103,8 @@ class Vehicle(NativeHandle):
     ParameterError
         (a ``ValueError``) naming the first field that is not finite and positive
         (non-negative for the dampers, anti-roll bars and footprint), a per-axle value that is
-        not a number or a pair of numbers, or an unknown ``tyre``.
+        not a number or a pair of numbers, an unknown ``tyre``, a damper curve that is not a
+        ``Damper``, or a curve given with a nonzero ``csf``/``csr`` for the same axle.
     """
 
     ms: float = 1500.0
@@ -113,11 +126,19 @@ class Vehicle(NativeHandle):
     arb_front: float = 0.0
     arb_rear: float = 0.0
     tyre_footprint: float = 0.0
+    damper_front: Damper | None = None
+    damper_rear: Damper | None = None
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if f.name in PER_AXLE and isinstance(value, (tuple, list, np.ndarray)):
+            if f.name in DAMPER_FIELDS:
+                if value is not None and not isinstance(value, Damper):
+                    raise param_error(
+                        f.name,
+                        f"{f.name} = {value!r} is invalid: expected a damperx.Damper or None",
+                    )
+            elif f.name in PER_AXLE and isinstance(value, (tuple, list, np.ndarray)):
                 pair = tuple(value.tolist() if isinstance(value, np.ndarray) else value)
                 if len(pair) != 2:
                     raise param_error(
@@ -134,12 +155,73 @@ class Vehicle(NativeHandle):
                 object.__setattr__(self, f.name, check_real(f.name, value))
         self._to_native()
 
+    @classmethod
+    def sedan(cls) -> Vehicle:
+        """A realistic passenger car on the paper's body and wheels (Table 1): passive
+        asymmetric dampers, anti-roll bars, a unilateral tyre, a travel limit and a tyre
+        footprint. ``Vehicle()`` stays the paper's car.
+
+        Every number follows from Table 1 (ms 1500 kg, ksf 16000 N/m, ksr 17000 N/m,
+        kt 190000 N/m, track w 1.59 m) and a stated rule:
+
+        - **Dampers**, ``Damper.bilinear(715, 2145)`` on both axles (N s/m, compression and
+          rebound, no knee). Rule: a body-heave damping ratio ``zeta = 0.3`` by MODEL.md's
+          estimate ``zeta = sum_i c_i / (2 sqrt(K_ride ms))``, ``K_ride = sum_i k_i kt /
+          (k_i + kt) = 2 (14757.3 + 15603.9) = 60722 N/m``, with one mean rate
+          ``c = (c_c + c_r) / 2`` at every corner: ``c = 0.3 * 2 sqrt(60722 * 1500) / 4 =
+          1431.6``, rounded to 1430; rebound to compression 3:1 gives
+          ``c_c = c / 2 = 715`` and ``c_r = 3 c / 2 = 2145``. (The full car's heave mode,
+          ``damperx.linear.modes``, comes out close to this quarter-car estimate.)
+        - **Anti-roll bars**, ``arb_front = 29800`` and ``arb_rear = 11900`` N m/rad. Rule:
+          the bars double the roll stiffness the springs alone give, and 60 % of the total
+          (springs plus bars, tyres taken rigid) is at the front. The total, not the bars'
+          own split, is what shares the lateral load transfer between the axles (the car's
+          handling balance), so it is the share that is set. The springs' roll stiffness
+          per axle is ``k w^2 / 2``: 20224.8 front, 21488.9 rear, 41713.7 N m/rad together;
+          the total is 83427.3, its 60 % 50056.4 at the front, so ``arb_front = 50056.4 -
+          20224.8 = 29831.6`` and ``arb_rear = 33371.0 - 21488.9 = 11882.1``, each rounded
+          to three figures (front share 59.97 %).
+        - ``tyre = "unilateral"``, ``travel_limit = 0.1`` m each way, ``tyre_footprint =
+          0.2`` m (a passenger-car contact patch), the default bump stops.
+        """
+        return cls(
+            damper_front=Damper.bilinear(715.0, 2145.0),
+            damper_rear=Damper.bilinear(715.0, 2145.0),
+            arb_front=29800.0,
+            arb_rear=11900.0,
+            tyre="unilateral",
+            travel_limit=0.1,
+            tyre_footprint=0.2,
+        )
+
     def replace(self, **changes: Any) -> Vehicle:
         """A copy with some fields changed (validated like a new vehicle)."""
         unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
         if unknown:
             raise TypeError(f"Vehicle has no field(s) {sorted(unknown)}")
         return dataclasses.replace(self, **changes)
+
+    @property
+    def damper_curves(self) -> tuple[Damper, Damper]:
+        """The dampers' curve on each axle, ``(front, rear)``: the given one, or the linear
+        ``csf`` / ``csr`` as a :meth:`Damper.linear`."""
+        return (
+            self.damper_front or Damper.linear(self.csf),
+            self.damper_rear or Damper.linear(self.csr),
+        )
+
+    @property
+    def has_dampers(self) -> bool:
+        """Whether the car has passive suspension damping on some axle (a rate or a curve with
+        a slope > 0 somewhere)."""
+        return any(d.max_slope > 0.0 for d in self.damper_curves)
+
+    @property
+    def nonlinear_dampers(self) -> dict[str, Damper]:
+        """The damper curves that are not straight lines, by field name: those
+        ``damperx.linear`` has to linearise."""
+        return {name: d for name in DAMPER_FIELDS
+                if (d := getattr(self, name)) is not None and not d.is_linear}  # fmt: skip
 
     def axles(self, name: str) -> tuple[float, float]:
         """The ``(front, rear)`` values of the per-axle field ``name`` (``mu``, ``kt``,

@@ -4,12 +4,14 @@
 //! engine; the one error mapping is [`errors::to_py_err`].
 //!
 //! Files by concept: `specs/` (what Python passes in), `simulate` (one run), `batch` (batches
-//! and replays), `linear` (state space), `comfort` (ISO 2631 on any signal), `facts` (the
-//! engine's constants and names as module attributes), `build_info` (the SIMD path), `errors`.
+//! and replays), `linear` (state space), `comfort` (ISO 2631 on any signal), `damper` (damper
+//! curves), `facts` (the engine's constants and names as module attributes), `build_info` (the
+//! SIMD path), `errors`.
 
 mod batch;
 mod build_info;
 mod comfort;
+mod damper;
 mod errors;
 mod facts;
 mod linear;
@@ -21,6 +23,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<specs::vehicle::NativeVehicle>()?;
+    m.add_class::<damper::NativeDamper>()?;
     m.add_class::<specs::controller::NativeController>()?;
     m.add_class::<specs::road::NativeRoad>()?;
     m.add_function(wrap_pyfunction!(specs::road::road_grid, m)?)?;

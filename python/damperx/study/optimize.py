@@ -9,6 +9,11 @@ Note: with no demand (r = 0) the LMFC reference model stays at rest (xm = 0), so
 as a PD with gains scaled by ``s = km - am*kd/kp`` (``kp_eff = s*kp``, ``kd_eff = s*kd``);
 ride-comfort LMFC optima therefore form a family, reported through ``effective_pd``.
 
+Passive damper coefficients can be searched too, alone (``controller_type="passive"``) or with
+the gains: parameters named as the sweep's ``[vehicle]`` keys, ``damper_front_c_rebound``,
+``damper_rear_c_compression``, ... (``damperx.Damper.bilinear``'s parameters per axle), each
+evaluation running the car with that axle's ``Damper.bilinear`` (in place of ``csf``/``csr``).
+
 Any other family is the user's: ``controller_factory`` maps a dict of named parameters to a
 damperx controller (for example a ``damperx.LTIController`` whose matrices depend on a gain
 and a corner frequency), with ``params``, ``x0`` and ``bounds`` naming the search.
@@ -27,13 +32,15 @@ from typing import Any
 import numpy as np
 
 from ..batch import batch
-from ..controllers import LMFC, PD, _ControlLaw
+from ..controllers import LMFC, PD, Passive, _ControlLaw
+from ..damper import Damper
 from ..errors import check_real, param_error, ParameterError
 from ..roads import ISO8608Road
 from ..run import CORNERS
 from ..seeding import master_seed
 from ..units import current_name, metric_unit
-from ..vehicle import Vehicle
+from ..vehicle import DAMPER_FIELDS, Vehicle
+from .schema import _DAMPER_KEYS, _DAMPER_PARAMS
 
 __all__ = ["optimize", "pareto", "evaluate", "OptimizeResult", "DEFAULT_BOUNDS", "TABLE2"]
 
@@ -46,8 +53,11 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float, bool]] = {
     "kd": (0.1, 2000.0, True),
     "am": (-500.0, -2.0, False),
     "km": (-50.0, 50.0, False),
+    # passive dampers (per axle, damper_front_* and damper_rear_*)
+    **{k: ((0.01, 1.0, True) if k.endswith("knee_velocity") else (50.0, 20000.0, True))
+       for k in _DAMPER_KEYS},
 }
-_PARAMS = {"pd": ("kp", "kd"), "lmfc": ("kp", "kd", "am", "km")}
+_PARAMS = {"pd": ("kp", "kd"), "lmfc": ("kp", "kd", "am", "km"), "passive": ()}
 _STATS = ("mean", "max", "p95")
 _METHODS = ("nelder-mead", "powell", "cobyla", "differential_evolution")
 #: Columns of :attr:`OptimizeResult.history` besides the parameters (so no parameter's name).
@@ -65,6 +75,8 @@ def _stat(x: np.ndarray, how: str) -> float:
 
 
 def _controller(kind: str, gains: Mapping[str, float]) -> Any:
+    if kind == "passive":
+        return Passive()
     if kind == "pd":
         return PD(kp=gains["kp"], kd=gains["kd"])
     return LMFC(kp=gains["kp"], kd=gains["kd"], am=gains["am"], bm=-gains["am"], km=gains["km"])
@@ -115,8 +127,9 @@ class OptimizeResult:
     ----------
     gains : dict
         The best feasible design found (``bm = -am`` for LMFC); with a
-        ``controller_factory``, every parameter it was called with (``x0``'s keys).
-    controller : PD, LMFC or the factory's controller
+        ``controller_factory``, every parameter it was called with (``x0``'s keys); and the
+        damper parameters searched (``damper_front_c_rebound`` ...), if any.
+    controller : Passive, PD, LMFC or the factory's controller
     objective, force, travel : float
         Its ensemble objective and constraint statistics.
     feasible : bool
@@ -140,6 +153,31 @@ class OptimizeResult:
     n_evaluations: int
     history: Any
     scipy: Any
+    car: Any = None
+    """The car the best design ran on: ``car`` with the searched dampers."""
+
+
+def _damper_start(car: Vehicle, names: Sequence[str]) -> dict[str, float]:
+    """Starting values of the damper parameters of every axle ``names`` touches: each axle's
+    curve read as ``Damper.bilinear`` (``csf``/``csr`` as a linear one), when it has that
+    shape."""
+    start: dict[str, float] = {}
+    for axle, curve in zip(DAMPER_FIELDS, car.damper_curves):
+        if any(n.startswith(f"{axle}_") for n in names):
+            params = curve.bilinear_parameters() or {}
+            start.update({f"{axle}_{k}": v for k, v in params.items()})
+    return start
+
+
+def _with_dampers(car: Vehicle, g: Mapping[str, float]) -> Vehicle:
+    """``car`` with each axle whose damper parameters ``g`` holds on ``Damper.bilinear``."""
+    changes: dict[str, Any] = {}
+    for axle, rate in DAMPER_FIELDS.items():
+        params = {k: g[f"{axle}_{k}"] for k in _DAMPER_PARAMS if f"{axle}_{k}" in g}
+        if params:
+            changes[axle] = Damper.bilinear(**params)
+            changes[rate] = 0.0
+    return car.replace(**changes) if changes else car
 
 
 def optimize(
@@ -177,9 +215,10 @@ def optimize(
         The paper's car by default.
     road : road, optional
         ``ISO8608Road("C")`` by default; random roads are ``0..n_roads-1`` of ``seed``.
-    controller_type : {"lmfc", "pd"}, optional
-        LMFC (the default) optimises kp, kd, am, km with ``bm = -am``; PD optimises kp, kd.
-        Not with ``controller_factory``.
+    controller_type : {"lmfc", "pd", "passive"}, optional
+        LMFC (the default) optimises kp, kd, am, km with ``bm = -am``; PD optimises kp, kd;
+        ``"passive"`` has no gains (give damper parameters in ``params``). Not with
+        ``controller_factory``.
     n_roads, seed, speed, duration, dt
         The fixed ensemble (common random numbers: the objective is deterministic); ``seed``
         may be a SeedSequence or Generator, mapped once to the master seed.
@@ -197,7 +236,14 @@ def optimize(
         percentile over roads.
     params : sequence of str, optional
         The gains to vary (default all of the type's); the others stay at ``x0``.
-        Required with ``controller_factory``.
+        Required with ``controller_factory``. May also name passive-damper coefficients,
+        ``damper_front_c_compression``, ``damper_front_c_rebound``,
+        ``damper_front_knee_velocity``, ``damper_front_c_compression_high``,
+        ``damper_front_c_rebound_high`` and the same ``damper_rear_*`` (N s/m, the knee in
+        m/s): the car then runs each such axle on ``Damper.bilinear`` of that axle's
+        parameters, those not searched taken from ``x0`` or else read off the car's curve
+        (``csf``/``csr`` count as a linear curve). Default boxes: 50 to 20000 N s/m and 0.01
+        to 1 m/s, log-scaled.
     x0 : mapping, optional
         Starting gains (default the paper's Table 2: kp 20, kd 5, am -80, km -17.1). With
         ``controller_factory``, required: a value for every one of ``params``, and its other
@@ -273,6 +319,8 @@ def optimize(
                     f"{p!r} cannot be a parameter name (a string, none of {_HISTORY})",
                     keyed=True,
                 )
+            if p in _DAMPER_KEYS:  # started from the car's curve, in a default box
+                continue
             if p not in x0:  # type: ignore[operator]
                 raise param_error(f"x0.{p}", "is required: a start for every one of params",
                                   keyed=True)  # fmt: skip
@@ -289,12 +337,15 @@ def optimize(
                 f"{controller_type!r} is not one of {list(_PARAMS)}",
                 keyed=True,
             )
+        if isinstance(params, str):
+            params = [params]
         names = tuple(params) if params is not None else _PARAMS[controller_type]
         for p in names:
-            if p not in _PARAMS[controller_type]:
+            if p not in _PARAMS[controller_type] and p not in _DAMPER_KEYS:
                 raise param_error(
                     "params",
-                    f"{p!r} is not a {controller_type} gain {_PARAMS[controller_type]}",
+                    f"{p!r} is not a {controller_type} gain {_PARAMS[controller_type]} nor a "
+                    f"damper parameter ({', '.join(sorted(_DAMPER_KEYS))})",
                     keyed=True,
                 )
     if not names:
@@ -312,13 +363,20 @@ def optimize(
                 raise param_error(key, f"{v} is invalid: expected > 0", keyed=True)
             limits[key] = v
     start = {} if user else dict(TABLE2)
+    dampers = [p for p in names if p in _DAMPER_KEYS]
+    start.update(_damper_start(car, dampers))
     for k, v in (x0 or {}).items():
-        if k not in start and not user:
+        if k not in start and not user and k not in _DAMPER_KEYS:
             raise param_error(f"x0.{k}", "unknown gain", keyed=True)
         start[k] = check_real(f"x0.{k}", v)
+    for p in dampers:
+        if p not in start:
+            raise param_error(f"x0.{p}", "is required: the car's curve on that axle is not a "
+                              "Damper.bilinear to start from", keyed=True)  # fmt: skip
     box: dict[str, tuple[float, float, bool]] = {}
     for p in names:
-        lo, hi, log = (math.nan, math.nan, False) if user else DEFAULT_BOUNDS[p]
+        lo, hi, log = ((math.nan, math.nan, False) if user and p not in _DAMPER_KEYS
+                       else DEFAULT_BOUNDS[p])  # fmt: skip
         if bounds and p in bounds:
             given = bounds[p]
             if not isinstance(given, (tuple, list)) or len(given) not in (2, 3):
@@ -387,7 +445,7 @@ def optimize(
         g = to_gains(u)
         row: dict[str, Any] = dict(g)
         try:
-            ev = evaluate(car, make(g), road, **kwargs)
+            ev = evaluate(_with_dampers(car, g), make(g), road, **kwargs)
         except ParameterError as e:  # UnstableDesignError, StepSizeError, ...
             if e.parameter == "controller_factory":
                 raise
@@ -472,15 +530,18 @@ def optimize(
             keyed=True,
         )
     best = feasible.loc[feasible["objective"].idxmin()]
-    gains = {p: float(best[p]) for p in (start if user else _PARAMS[controller_type])}
+    kept = start if user else (*_PARAMS[controller_type], *(k for k in start if k in _DAMPER_KEYS))
+    gains = {p: float(best[p]) for p in kept}
     if user:
         eff: dict[str, float] = {}
     elif controller_type == "lmfc":
         gains["bm"] = -gains["am"]
         s = gains["km"] - gains["am"] * gains["kd"] / gains["kp"]
         eff = {"kp": s * gains["kp"], "kd": s * gains["kd"]}
-    else:
+    elif controller_type == "pd":
         eff = {"kp": gains["kp"], "kd": gains["kd"]}
+    else:
+        eff = {}
     return OptimizeResult(
         gains=gains,
         controller=make(gains),
@@ -492,6 +553,7 @@ def optimize(
         n_evaluations=len(hist),
         history=hist,
         scipy=res,
+        car=_with_dampers(car, gains),
     )
 
 

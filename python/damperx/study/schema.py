@@ -55,6 +55,16 @@ its hardware: ``arb_front``, ``arb_rear`` (anti-roll bars, N m/rad) and ``tyre_f
 takes ``damperx.Vehicle``'s default; ``kt`` with ``kt_front`` or ``kt_rear`` is an error).
 These become result columns only when the study sets them.
 
+Damper curves (``damperx.Damper``, in place of ``csf``/``csr`` on their axle) are a table per
+axle, ``[vehicle.damper_front]`` / ``[vehicle.damper_rear]`` (or an inline
+``damper_front = { ... }``), holding either ``Damper.bilinear``'s parameters
+``c_compression``, ``c_rebound`` (N s/m, both required), ``knee_velocity`` (m/s),
+``c_compression_high``, ``c_rebound_high`` (N s/m), each a value, an axis or a range, or a
+table ``velocity`` (m/s) and ``force`` (N), two lists that make one curve (never an axis).
+They are the keys ``damper_front_c_rebound`` ... ``damper_front_velocity`` of ``[vehicle]``
+(which may be given so directly, e.g. as a ``sweep`` axis ``vehicle.damper_front_c_rebound``);
+the bilinear parameters become result columns under those names.
+
 A table ``{ min = 1200.0, max = 1800.0 }`` (``log = true`` for a log-uniform draw) is a
 sampled range: ``[sample] n = 100, seed = 0, method = "random" | "lhs" | "sobol" | "halton"``
 draws ``n`` joint samples of every range, and they form one more axis of the product:
@@ -81,7 +91,7 @@ from ..errors import param_error
 from ..actuator import Actuator, SensorNoise
 from ..roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
 from ..units import metric_unit
-from ..vehicle import PER_AXLE, Vehicle
+from ..vehicle import DAMPER_FIELDS, PER_AXLE, Vehicle
 from .sampling import SAMPLERS
 
 __all__ = ["EXAMPLE_STUDY", "MAX_POINTS", "config_help"]
@@ -93,19 +103,30 @@ MAX_POINTS = 1_000_000
 #: A real number that may also be +inf (an actuator limit: inf means none).
 _LIMIT = "limit"
 
+#: ``damperx.Damper.bilinear``'s parameters, the keys of a ``[vehicle.damper_*]`` table.
+_DAMPER_PARAMS = ("c_compression", "c_rebound", "knee_velocity", "c_compression_high",
+                  "c_rebound_high")  # fmt: skip
+#: The keys of a ``[vehicle.damper_*]`` table given as a force-velocity table (one curve).
+_DAMPER_TABLE = ("velocity", "force")
+#: The flat ``[vehicle]`` keys of the bilinear parameters (axes, ranges, result columns) and of
+#: the tables (one design each: never axes, not result columns), by axle field.
+_DAMPER_KEYS = {f"{axle}_{k}": _FLOAT for axle in DAMPER_FIELDS for k in _DAMPER_PARAMS}
+_DAMPER_TABLE_KEYS = tuple(f"{axle}_{k}" for axle in DAMPER_FIELDS for k in _DAMPER_TABLE)
 _VEHICLE_KEYS = {
     "ms": _FLOAT, "mu": _FLOAT, "ksf": _FLOAT, "ksr": _FLOAT, "kt": _FLOAT, "ixx": _FLOAT,
     "iyy": _FLOAT, "a": _FLOAT, "b": _FLOAT, "track": _FLOAT, "csf": _FLOAT, "csr": _FLOAT,
     "ct": _FLOAT, "tyre": _STR, "travel_limit": _LIMIT, "bump_stop_stiffness": _FLOAT,
     "arb_front": _FLOAT, "arb_rear": _FLOAT, "tyre_footprint": _FLOAT,
     **{f"{f}_{axle}": _FLOAT for f in PER_AXLE for axle in ("front", "rear")},
+    **_DAMPER_KEYS,
 }  # fmt: skip
 #: Vehicle fields left out of a section (so of the study's hash and its result columns) when
 #: at their defaults, so that studies from before they existed keep their hash: the physical
 #: limits (``travel_limit = inf`` is no limit, None) and the hardware.
 _OPTIONAL_DEFAULTS = {"tyre": "linear", "travel_limit": math.inf,
                       "bump_stop_stiffness": _native.DEFAULT_BUMP_STOP_STIFFNESS,
-                      "arb_front": 0.0, "arb_rear": 0.0, "tyre_footprint": 0.0}  # fmt: skip
+                      "arb_front": 0.0, "arb_rear": 0.0, "tyre_footprint": 0.0,
+                      "damper_front": None, "damper_rear": None}  # fmt: skip
 _CONTROLLER_TYPES: dict[str, tuple[str, ...]] = {
     "passive": (),
     "pd": ("kp", "kd"),
@@ -206,7 +227,14 @@ def config_help() -> str:
             out.append(f"{k} ({unit}{', inf: none' if kind == _LIMIT else ''})" if unit else k)
         return ", ".join(out)
 
-    rows = [("[vehicle]", keys("vehicle", _VEHICLE_KEYS)),
+    plain = {k: v for k, v in _VEHICLE_KEYS.items() if k not in _DAMPER_KEYS}
+    rows = [("[vehicle]", keys("vehicle", plain)),
+            ("[vehicle.damper_front]", "also [vehicle.damper_rear]: a damperx.Damper in place of "
+             "csf/csr: Damper.bilinear's " + keys("vehicle", {
+                 k: _FLOAT for k in _DAMPER_KEYS if k.startswith("damper_front_")}).replace(
+                 "damper_front_", "") + " (c_compression and c_rebound required; each an axis "
+             "or a range; also [vehicle] keys damper_front_c_rebound ...), or a table velocity "
+             "(m/s) and force (N), lists making one curve, never an axis"),
             ("[controller]", "type = " + " | ".join(_CONTROLLER_TYPES) + "; bm defaults to -am")]
     for kind, fields in _CONTROLLER_TYPES.items():
         if fields:
@@ -316,6 +344,10 @@ def _section_from_object(name: str, obj: Any) -> dict[str, Any]:
         for f in PER_AXLE:  # a (front, rear) pair is two keys, as a TOML gives it
             if isinstance(out[f], tuple):
                 out[f"{f}_front"], out[f"{f}_rear"] = out.pop(f)
+        for axle in DAMPER_FIELDS:  # a curve is its table, as [vehicle.damper_*] gives it
+            if out[axle] is not None:
+                for k, v in out.pop(axle).items():
+                    out[f"{axle}_{k}"] = list(v)
         return {k: v for k, v in out.items() if _OPTIONAL_DEFAULTS.get(k, None) != v}
     if isinstance(obj, LTIController) and name == "controller":
         out = {"type": "lti", **{k: getattr(obj, k).tolist() for k in _LTI_MATRICES},
@@ -376,7 +408,11 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
         cfg[name] = dict(sec)
 
     out: dict[str, dict[str, Any]] = {s: {} for s in _SECTIONS}
+    cfg["vehicle"] = _flat_dampers(cfg["vehicle"])
     for key, value in cfg["vehicle"].items():
+        if key in _DAMPER_TABLE_KEYS:
+            out["vehicle"][key] = _damper_table(f"vehicle.{key}", value)
+            continue
         if key not in _VEHICLE_KEYS:
             raise param_error(
                 f"vehicle.{key}",
@@ -508,6 +544,61 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
         if not out[sec]:
             del out[sec]
     return out
+
+
+def _flat_dampers(sec: Mapping[str, Any]) -> dict[str, Any]:
+    """A ``[vehicle]`` section with its ``damper_front`` / ``damper_rear`` tables as the flat
+    keys ``damper_front_c_rebound`` ..., checked for one form per axle."""
+    out: dict[str, Any] = {}
+    for key, value in sec.items():
+        if key not in DAMPER_FIELDS:
+            out[key] = value
+            continue
+        if value is None:
+            continue
+        if not isinstance(value, Mapping):
+            raise param_error(
+                f"vehicle.{key}",
+                f"{value!r} is invalid: expected a table of Damper.bilinear's parameters "
+                f"({', '.join(_DAMPER_PARAMS)}) or a velocity/force table",
+                keyed=True,
+            )
+        for k, v in value.items():
+            if k not in _DAMPER_PARAMS + _DAMPER_TABLE:
+                raise param_error(
+                    f"vehicle.{key}.{k}",
+                    f"unknown key (expected one of {sorted(_DAMPER_PARAMS + _DAMPER_TABLE)})",
+                    keyed=True,
+                )
+            out[f"{key}_{k}"] = v
+    for axle in DAMPER_FIELDS:
+        given = [k for k in (*_DAMPER_PARAMS, *_DAMPER_TABLE) if f"{axle}_{k}" in out]
+        params = [k for k in given if k in _DAMPER_PARAMS]
+        table = [k for k in given if k in _DAMPER_TABLE]
+        if params and table:
+            raise param_error(
+                f"vehicle.{axle}",
+                f"give Damper.bilinear's parameters or a velocity/force table, not both "
+                f"({axle}.{params[0]} and {axle}.{table[0]} are given)",
+                keyed=True,
+            )
+        for need in (("c_compression", "c_rebound") if params else _DAMPER_TABLE if table
+                     else ()):  # fmt: skip
+            if need not in given:
+                raise param_error(
+                    f"vehicle.{axle}_{need}",
+                    f"is required with {axle}.{given[0]}",
+                    keyed=True,
+                )
+    return out
+
+
+def _damper_table(key: str, value: Any) -> list[float]:
+    """One column of a damper's velocity/force table: a list of real numbers (one curve)."""
+    if not isinstance(value, (list, tuple, np.ndarray)) or len(value) == 0:
+        raise param_error(key, f"{value!r} is invalid: expected a list of numbers (the "
+                          "table's column; one curve, not an axis)", keyed=True)  # fmt: skip
+    return [_typed(f"{key}[{i}]", v, _FLOAT) for i, v in enumerate(value)]
 
 
 def _lti_section(sec: Mapping[str, Any]) -> dict[str, Any]:

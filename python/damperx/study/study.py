@@ -24,13 +24,15 @@ from ..facts import DEFAULT_SEAT
 from ..errors import param_error, ParameterError, StepSizeError, UnstableDesignError
 from ..controllers import LMFC, LTIController
 from ..roads import FlatRoad, ProfileRoad
-from ..vehicle import PER_AXLE, Vehicle
+from ..damper import Damper
+from ..vehicle import DAMPER_FIELDS, PER_AXLE, Vehicle
 from .sampling import _draw, _sampler_id
 from .schema import (
     _CONTROLLER_CLASS, _CONTROLLER_FIELDS, _CONTROLLER_TYPES, _HARDWARE, _HARDWARE_COLUMN,
     _OPTIONAL_DEFAULTS, _NOISE_KEYS, _ACTUATOR_KEYS, _PARAM_SECTIONS, _ROAD_CLASS, _ROAD_COLUMN,
     _ROAD_TYPES, _ROAD_TYPES_KIND, _RUN_SCALARS, _VEHICLE_KEYS, MAX_POINTS, _controller_dict,
     _FLOAT, _LTI_KEYS, _LTI_MATRICES, _lti_digest, _normalise, _options,
+    _DAMPER_PARAMS, _DAMPER_TABLE, _DAMPER_TABLE_KEYS,
 )  # fmt: skip
 from .workers import _road_task
 
@@ -157,6 +159,8 @@ class Study:
             for key, spec in self.config[sec].items():
                 if sec == "controller" and key in _LTI_KEYS:  # one design, not an axis
                     continue
+                if sec == "vehicle" and key in _DAMPER_TABLE_KEYS:  # one curve, not an axis
+                    continue
                 if isinstance(spec, list):
                     axes.append((sec, key, spec))
                 elif isinstance(spec, dict):
@@ -195,8 +199,9 @@ class Study:
             (sec, key): spec
             for sec in self._sections()
             for key, spec in self.config[sec].items()
-            if not isinstance(spec, (list, dict)) and key not in _RUN_SCALARS
-            and not (sec == "controller" and key in _LTI_KEYS)
+            if (not isinstance(spec, (list, dict))
+                or (sec == "vehicle" and key in _DAMPER_TABLE_KEYS))
+            and key not in _RUN_SCALARS and not (sec == "controller" and key in _LTI_KEYS)
         }
         samples: list[dict[tuple[str, str], float]] = [{}]
         if ranges:
@@ -270,6 +275,20 @@ class Study:
                 vfields[f] = pair
                 ok = (lambda v: v >= 0) if f == "ct" else (lambda v: v > 0)
                 axle_keys[keys[0] if not ok(pair[0]) else keys[1]] = f
+        # A damper's keys make its Damper (bilinear parameters or a table); an error names the
+        # flat key at fault.
+        damper_cols: dict[str, float] = {}
+        for axle in DAMPER_FIELDS:
+            params = {k: vfields.pop(f"{axle}_{k}") for k in _DAMPER_PARAMS
+                      if f"{axle}_{k}" in vfields}  # fmt: skip
+            table = {k: vfields.pop(f"{axle}_{k}") for k in _DAMPER_TABLE
+                     if f"{axle}_{k}" in vfields}  # fmt: skip
+            keys_of = {f"{axle}_{k}": k for k in (*params, *table)}
+            if params:
+                vfields[axle] = build("vehicle", Damper.bilinear, params, keys_of)
+                damper_cols.update({f"{axle}_{k}": v for k, v in params.items()})
+            elif table:
+                vfields[axle] = build("vehicle", Damper, table, keys_of)
         vehicle = build("vehicle", Vehicle, vfields, axle_keys)
         c = sec("controller")
         ctype = c.pop("type")
@@ -316,7 +335,9 @@ class Study:
 
         point: dict[str, Any] = {}
         for k, v in dataclasses.asdict(vehicle).items():
-            if k in axle_keys.values():
+            if k in DAMPER_FIELDS:  # a curve's parameters are its columns (a table has none)
+                point.update({c: x for c, x in damper_cols.items() if c.startswith(k)})
+            elif k in axle_keys.values():
                 point[f"{k}_front"], point[f"{k}_rear"] = v
             elif k not in _OPTIONAL_DEFAULTS or k in self.config["vehicle"]:
                 point[k] = v
@@ -390,7 +411,7 @@ class Study:
                             key = "run.dt"
                         elif isinstance(e, UnstableDesignError) and e.parameter == "controller":
                             key = "controller"
-                        elif e.parameter in _VEHICLE_KEYS:
+                        elif e.parameter in _VEHICLE_KEYS or e.parameter in DAMPER_FIELDS:
                             key = f"vehicle.{e.parameter}"
                         else:
                             key = f"run.{e.parameter}"

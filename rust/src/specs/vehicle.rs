@@ -91,8 +91,16 @@ impl VehicleSpec {
             arb_front: self.arb_front,
             arb_rear: self.arb_rear,
             tyre_footprint: self.tyre_footprint,
-            damper_front: self.damper_front.as_ref().map(DamperSpec::build).transpose()?,
-            damper_rear: self.damper_rear.as_ref().map(DamperSpec::build).transpose()?,
+            damper_front: self
+                .damper_front
+                .as_ref()
+                .map(DamperSpec::build)
+                .transpose()?,
+            damper_rear: self
+                .damper_rear
+                .as_ref()
+                .map(DamperSpec::build)
+                .transpose()?,
         };
         v.validate().py_err()?;
         Ok(v)
