@@ -30,7 +30,7 @@ import numpy as np
 from . import _native
 from .controllers import LMFC, LTI_MEASUREMENTS, PD, Controller, LTIController, Passive
 from .controllers import _require_control
-from .errors import DamperxError, LinearisationWarning, check_real, param_error
+from .errors import DamperxError, check_real, param_error
 from .roads import ISO8608Road
 from .facts import (
     CORNERS,
@@ -43,7 +43,7 @@ from .facts import (
     STATE_NAMES,
 )
 from .units import current_name
-from .vehicle import DAMPER_FIELDS, Vehicle
+from .vehicle import DAMPER_FIELDS, Vehicle, warn_linearised
 
 __all__ = [
     "state_space",
@@ -93,21 +93,11 @@ GAUSSIAN_TOLERANCE = 1e-6
 GAUSSIAN_MAX_ITERATIONS = 50
 
 
-def _warn_linearised(car: Any, advice: str = "", stacklevel: int = 3) -> None:
-    """``LinearisationWarning`` when ``car`` has damper curves that are not straight lines,
-    naming each with the small-signal rate the linear model puts in its place."""
-    if not isinstance(car, Vehicle):
-        return
-    curves = car.nonlinear_dampers
-    if not curves:
-        return
-    parts = [f"{name} at its small-signal rate {d.small_signal_rate:.6g} N s/m" for name, d in curves.items()]
-    warnings.warn(
-        f"linearised {' and '.join(parts)} (the slope at v = 0): the linear model describes "
-        f"the car only while its damper velocities stay on the curve's middle segments{advice}",
-        LinearisationWarning,
-        stacklevel=stacklevel,
-    )
+def _warn_linearised(car: Any, advice: str = "") -> None:
+    """``LinearisationWarning`` from the caller's caller when ``car`` has damper curves that
+    are not straight lines (:func:`damperx.vehicle.warn_linearised`)."""
+    if isinstance(car, Vehicle):
+        warn_linearised(car, advice, stacklevel=4)
 
 
 def _check_pair(vehicle: Any, controller: Any) -> None:

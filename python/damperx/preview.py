@@ -48,7 +48,7 @@ import scipy.signal
 from .controllers import LTI_MAX_ORDER, LTIController
 from .errors import check_real
 from .errors import param_error
-from .vehicle import Vehicle
+from .vehicle import Vehicle, warn_linearised
 
 __all__ = ["rear_feedforward", "pade"]
 
@@ -148,7 +148,11 @@ def rear_feedforward(
     fa, fb, fc, fd = _filter(max(tau - lag, 0.0), n, bw)
     m = fa.shape[0]
     sides = ["left", "right"]
-    with_rates = car.csr != 0.0
+    # The rear dampers' rate (a curve's small-signal rate, which warns: the feedforward
+    # cancels the road's force through it as if the curve were that straight line).
+    c_rear = car.damper_curves[1].small_signal_rate
+    warn_linearised(car)
+    with_rates = c_rear != 0.0
     extra = [f"road_front_{s}" for s in sides]
     if with_rates:
         extra += [f"road_front_{s}_rate" for s in sides]
@@ -171,7 +175,7 @@ def rear_feedforward(
         A[rows, rows] = fa
         q = {meas.index(f"road_front_{side}"): car.ksr}
         if with_rates:
-            q[meas.index(f"road_front_{side}_rate")] = car.csr
+            q[meas.index(f"road_front_{side}_rate")] = c_rear
         corner = 2 + s  # rl, rr
         for k, gain in q.items():
             B[rows, k] += fb[:, 0] * gain

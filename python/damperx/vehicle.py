@@ -7,6 +7,7 @@ the paper; :meth:`Vehicle.sedan` is a realistic car built on the paper's body an
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,10 +16,13 @@ import numpy as np
 from . import _native
 from .checks import NativeHandle
 from .damper import Damper
-from .errors import check_real, param_error
+from .errors import LinearisationWarning, check_real, param_error
 from .facts import TYRE_MODELS
 
-__all__ = ["Vehicle", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS", "PER_AXLE", "DAMPER_FIELDS"]
+__all__ = [
+    "Vehicle", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS", "PER_AXLE", "DAMPER_FIELDS",
+    "warn_linearised",
+]  # fmt: skip
 
 #: A value per axle: one number for both, or a ``(front, rear)`` pair.
 PerAxle = float | tuple[float, float]
@@ -250,3 +254,20 @@ class Vehicle(NativeHandle):
 
     def _build_native(self) -> Any:
         return _native.Vehicle(dataclasses.asdict(self))  # type: ignore[arg-type]
+
+
+def warn_linearised(car: Vehicle, advice: str = "", stacklevel: int = 3) -> None:
+    """``LinearisationWarning`` when ``car`` has damper curves that are not straight lines,
+    naming each with the small-signal rate a linear model puts in its place; ``advice`` ends
+    the message (what the caller can do instead, if anything)."""
+    curves = car.nonlinear_dampers
+    if not curves:
+        return
+    parts = [f"{name} at its small-signal rate {d.small_signal_rate:.6g} N s/m"
+             for name, d in curves.items()]  # fmt: skip
+    warnings.warn(
+        f"linearised {' and '.join(parts)} (the slope at v = 0): the linear model describes "
+        f"the car only while its damper velocities stay on the curve's middle segments{advice}",
+        LinearisationWarning,
+        stacklevel=stacklevel,
+    )
