@@ -88,12 +88,9 @@ pub fn state_space_with(
     // Unit states are metres of travel: they would lift wheels and hit stops.
     let vehicle = &vehicle.linearised();
     let mut p: Coeffs<f64> = Coeffs::from_lanes(|_| (vehicle, controller));
-    // Linearise about rest: saturation and rate limits are inactive there.
-    let linear_act = Actuator {
-        saturation: f64::INFINITY,
-        rate_limit: f64::INFINITY,
-        ..*actuator
-    };
+    // Linearise about rest: saturation and rate limits are inactive there, and a semi-active
+    // damper's linear part is the loop whose demand it meets.
+    let linear_act = actuator.unlimited();
     p.set_actuators(|_| linear_act);
     let idx = active_states(controller, actuator);
     let n = idx.len();
@@ -131,6 +128,47 @@ pub fn state_space_with(
         c_force,
         d_force,
     })
+}
+
+/// The plant's static equilibrium with no actuator force on four constant corner heights
+/// `zr` (fl fr rl rr, m): every velocity 0 and the seven positions (heave, pitch, roll, the
+/// wheels) that balance the springs, anti-roll bars and tyres of the linear model. Exactly
+/// zero when every height is 0. On heights that lie on a plane (each track's front and rear
+/// corner at the same height) it is the rigid placement of the whole car on that plane, with
+/// no spring, bar or tyre deflected, so it is the equilibrium of the non-linear car too
+/// (unilateral tyres, bump stops, damper curves). A controller's states are not part of it:
+/// a run started here starts them at rest.
+pub fn static_rest(vehicle: &Vehicle, zr: [f64; 4]) -> Result<[f64; N_PLANT]> {
+    let mut out = [0.0; N_PLANT];
+    if zr.iter().all(|&h| h == 0.0) {
+        return Ok(out);
+    }
+    if let Some(i) = zr.iter().position(|h| !h.is_finite()) {
+        return Err(Error::invalid(
+            "road",
+            zr[i],
+            "finite heights under the wheels at the start",
+        ));
+    }
+    let ss = state_space(vehicle, &Controller::Passive)?;
+    // Rows: the seven accelerations (odd plant states); columns: the positions (even ones).
+    let k = DMatrix::from_fn(7, 7, |i, j| ss.a[(2 * i + 1) * ss.n + 2 * j]);
+    let rhs = nalgebra::DVector::from_fn(7, |i, _| {
+        -(0..4)
+            .map(|c| ss.b[(2 * i + 1) * N_INPUT + c] * zr[c])
+            .sum::<f64>()
+    });
+    let q = k.lu().solve(&rhs).ok_or_else(|| {
+        Error::invalid(
+            "vehicle",
+            "a singular stiffness",
+            "springs and tyres that hold the car on the road",
+        )
+    })?;
+    for (j, qj) in q.iter().enumerate() {
+        out[2 * j] = *qj;
+    }
+    Ok(out)
 }
 
 /// Force-input matrix of the plant alone (14 x 4, row-major): `dx/df` for each corner's
@@ -492,6 +530,40 @@ pub(crate) fn eigenvector(a: &DMatrix<f64>, lambda: (f64, f64)) -> Option<Vec<Co
 /// small-signal rate, whose loop must be stable) and then, for the step only, with each curve
 /// replaced by its steepest slope ([`check_damper_step`]), since a run can be on that segment.
 pub fn check_step(
+    vehicle: &Vehicle,
+    controller: &Controller,
+    actuator: &Actuator,
+    dt: f64,
+) -> Result<()> {
+    check_step_of_loop(vehicle, controller, actuator, dt)?;
+    let Some(sa) = actuator.semi_active else {
+        return Ok(());
+    };
+    // A semi-active damper at its hardest is a passive damper of c_max beside the car's own:
+    // the wheel mode it damps is the fastest such a run can reach.
+    let lin = vehicle.linearised();
+    let hardest = Vehicle {
+        csf: lin.csf + sa.c_max,
+        csr: lin.csr + sa.c_max,
+        ..lin
+    };
+    match check_step_of_loop(&hardest, &Controller::Passive, &Actuator::IDEAL, dt) {
+        Err(Error::StepTooLarge {
+            max_dt, mode, rate, ..
+        }) => Err(Error::invalid(
+            "c_max",
+            sa.c_max,
+            format!(
+                "a damper RK4 can integrate at dt = {dt} s: at c_max the {mode} mode \
+                 ({rate:.1} rad/s) needs dt <= {max_dt:.3e} s; lower c_max or dt"
+            ),
+        )),
+        other => other,
+    }
+}
+
+/// [`check_step`] of the loop as [`state_space_with`] linearises it.
+fn check_step_of_loop(
     vehicle: &Vehicle,
     controller: &Controller,
     actuator: &Actuator,

@@ -26,11 +26,12 @@ from .batch import Batch, Traces, batch
 from .facts import DEFAULT_SEAT, RECORDABLE
 from .units import METRIC_UNITS, RENAMED, metric_unit
 from ._native import DEFAULT_NOISE_BANDWIDTH, MIN_STEPS_PER_PERIOD, STABILITY_TOLERANCE, __version__
-from .controllers import LMFC, PD, Passive, Reference, Skyhook, StateFeedback, lqr
+from .controllers import LMFC, PD, Groundhook, Hybrid, Passive, Reference, Skyhook, StateFeedback, lqr
 from .controllers import LTI_MAX_ORDER, LTI_MEASUREMENTS, LTIController
-from .actuator import Actuator, SensorNoise
+from .actuator import Actuator, SemiActiveDamper, SensorNoise
 from .errors import (
     DamperxError,
+    DatumWarning,
     DivergenceError,
     NonStationaryWarning,
     ModelValidityWarning,
@@ -58,12 +59,15 @@ __all__ = [
     "LMFC",
     "Reference",
     "Skyhook",
+    "Groundhook",
+    "Hybrid",
     "StateFeedback",
     "lqr",
     "LTIController",
     "LTI_MEASUREMENTS",
     "LTI_MAX_ORDER",
     "Actuator",
+    "SemiActiveDamper",
     "SensorNoise",
     "FlatRoad",
     "SineRoad",
@@ -105,12 +109,13 @@ __all__ = [
     "DivergenceError",
     "ModelValidityWarning",
     "LinearisationWarning",
+    "DatumWarning",
     "MissingDependencyError",
 ]
 from . import study
 from .study import (
-    OptimizeResult, Study, StoreIncompleteError, StoreMismatchError, SweepResult, evaluate, load,
-    optimize, pareto, read_study, sweep,
+    OptimizeResult, Study, StoreIncompleteError, StoreMismatchError, SweepInterrupted,
+    SweepResult, evaluate, load, optimize, pareto, read_study, sweep,
 )  # fmt: skip
 
 __all__ += [
@@ -118,6 +123,7 @@ __all__ += [
     "sweep",
     "Study",
     "SweepResult",
+    "SweepInterrupted",
     "read_study",
     "load",
     "StoreMismatchError",

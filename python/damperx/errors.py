@@ -21,6 +21,7 @@ __all__ = [
     "NonStationaryWarning",
     "ModelValidityWarning",
     "LinearisationWarning",
+    "DatumWarning",
     "MissingDependencyError",
 ]
 
@@ -81,6 +82,13 @@ class LinearisationWarning(UserWarning):
     straight line: the curve was replaced by one rate, which the message names with its value
     (the small-signal slope at ``v = 0``), so the result describes the car only for damper
     velocities small enough to stay on the curve's middle segments."""
+
+
+class DatumWarning(UserWarning):
+    """Road heights kept on a datum far from the road (``ProfileRoad(datum="none")`` of
+    surveyed elevations): every state is a deviation from the car's equilibrium on a road of
+    height 0, so body heave, its metrics and a controller that feeds back body position see
+    the offset as if the car stood that far above its equilibrium."""
 
 
 class MissingDependencyError(DamperxError, ImportError):

@@ -9,23 +9,14 @@ from typing import Any
 import numpy as np
 
 from . import _native
-from .controllers import (
-    LMFC,
-    PD,
-    Controller,
-    LTIController,
-    Passive,
-    Reference,
-    Skyhook,
-    StateFeedback,
-)
-from .actuator import Actuator, SensorNoise
+from .controllers import CONTROL_LAWS, Controller, Reference
+from .actuator import ACTUATORS, Actuator, SemiActiveDamper, SensorNoise
 from .errors import DivergenceError, ModelValidityWarning, check_real, param_error
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
 from .facts import CORNERS, DEFAULT_SEAT, STATE_NAMES
 from .labelled import attrs_of, dataset, state_units
 from .seeding import SeedLike
-from .spec import _expect, _int, batch_spec, divergence_text, hardware_spec
+from .spec import _expect, _int, batch_spec, divergence_text, hardware_spec, naming_dt
 from .vehicle import Vehicle
 
 __all__ = ["simulate", "Run", "STATE_NAMES", "CORNERS"]
@@ -204,11 +195,12 @@ class Run:
             ok = False
         if not ok:
             raise param_error("seat", f"seat = {seat!r} is invalid: expected (x, y), finite, in m")
-        out = dict(
-            _native.comfort_of_accels(
-                self.body_accel, float(self.meta["dt"]), pos, check_real("warmup", warmup)
+        with naming_dt(float(self.meta["dt"])):
+            out = dict(
+                _native.comfort_of_accels(
+                    self.body_accel, float(self.meta["dt"]), pos, check_real("warmup", warmup)
+                )
             )
-        )
         labels = _native.comfort_labels()
         level = out["comfort_level"]
         out["comfort"] = labels[int(level)] if np.isfinite(level) else ""
@@ -221,11 +213,15 @@ class Run:
         )
 
 
-def _warn_liftoff(fraction: Any, where: Any, stacklevel: int) -> None:
+def _warn_liftoff(fraction: Any, where: Any, stacklevel: int, car: Any = None,
+                  study: bool = False) -> None:  # fmt: skip
     """Warn (:class:`ModelValidityWarning`) if a linear tyre pulled.
 
     ``fraction`` is ``(n, 4)``, the share of time each corner's total tyre force was <= 0, of
     runs on a linear tyre; ``where`` names each run (``"road 3"``), or is None for one run.
+    ``car`` is the Vehicle of the run, or a callable giving that of run i: passive dampers
+    are advised only where the worst run's car lacks them. ``study`` words the remedies as a
+    study's keys (``[vehicle] tyre``) instead of ``Vehicle(...)`` arguments.
     """
     frac = np.asarray(fraction, dtype=float).reshape(-1, 4)
     if frac.size == 0 or not np.any(frac > 0):  # NaN (diverged) rows compare False
@@ -238,10 +234,17 @@ def _warn_liftoff(fraction: Any, where: Any, stacklevel: int) -> None:
     else:
         n = int(np.count_nonzero(np.any(pulled > 0, axis=1)))
         at = f"{worst} on {where[row]} (the worst of {n} run(s) where it pulls)"
+    vehicle = car(int(row)) if callable(car) else car
+    missing = [k for k in ("csf", "csr", "ct") if vehicle is not None and getattr(vehicle, k) == 0]
+    if study:
+        remedy = 'let the wheel leave the road with tyre = "unilateral" in [vehicle]'
+    else:
+        remedy = 'let the wheel leave the road with Vehicle(..., tyre="unilateral")'
+    if missing:
+        remedy += f", or keep it down with passive dampers ({', '.join(missing)}, now 0)"
     warnings.warn(
         f"the linear tyre pulls the wheel onto the road, outside the model's validity: {at}; "
-        'let the wheel leave the road with Vehicle(..., tyre="unilateral"), or keep it down '
-        "with passive dampers (csf, csr, ct)",
+        f"{remedy}",
         ModelValidityWarning,
         stacklevel=stacklevel + 1,
     )
@@ -262,7 +265,7 @@ def simulate(
     dt: float = 1e-3,
     reference: Reference | None = None,
     initial_state: Any = None,
-    actuator: Actuator | None = None,
+    actuator: Actuator | SemiActiveDamper | None = None,
     sensor_noise: SensorNoise | None = None,
     noise_seed: SeedLike = 0,
     seed: SeedLike = 0,
@@ -293,8 +296,10 @@ def simulate(
     reference : Reference, optional
         Heave/pitch/roll demand that LMFC follows (ignored by the PD and passive laws).
     initial_state : array_like, shape (14,), optional
-        Initial deviation from static equilibrium; zeros by default.
-    actuator : Actuator, optional
+        Initial deviation from static equilibrium on a road of height 0; by default zeros, and
+        on a :class:`~damperx.ProfileRoad` the car's static equilibrium on the heights under
+        its wheels at t = 0 (zeros with its default ``datum="start"``).
+    actuator : Actuator or SemiActiveDamper, optional
         Force saturation, lag and rate limit; the paper's ideal actuator by default.
     sensor_noise : SensorNoise, optional
         Band-limited noise on the measured body states, seeded by ``noise_seed`` (on a random road:
@@ -332,9 +337,9 @@ def simulate(
         the model's validity. The message names the worst corner's share of the run.
     """
     _expect("vehicle", vehicle, (Vehicle,))
-    _expect("controller", controller, (Passive, PD, LMFC, Skyhook, StateFeedback, LTIController))
+    _expect("controller", controller, CONTROL_LAWS)
     if actuator is not None:
-        _expect("actuator", actuator, (Actuator,))
+        _expect("actuator", actuator, ACTUATORS)
     if sensor_noise is not None:
         _expect("sensor_noise", sensor_noise, (SensorNoise,))
     _expect("road", road, (FlatRoad, SineRoad, BumpRoad, ProfileRoad, ISO8608Road))
@@ -343,7 +348,7 @@ def simulate(
                                initial_state, actuator, sensor_noise, noise_seed, seed,
                                road_index, start)  # fmt: skip
         if vehicle.tyre == "linear":
-            _warn_liftoff(_run_liftoff(run), None, stacklevel=2)
+            _warn_liftoff(_run_liftoff(run), None, stacklevel=2, car=vehicle)
         return run
     if start not in (None, "stationary", "rest"):
         raise param_error(
@@ -366,18 +371,19 @@ def simulate(
     init = None
     if initial_state is not None:
         init = np.ascontiguousarray(initial_state, dtype=np.float64).reshape(-1)
-    data = _native.simulate(
-        vehicle._to_native(),
-        controller._to_native(),
-        road._to_native(),
-        speed,
-        duration,
-        dt,
-        None if reference is None else reference._to_native(),
-        init,
-        hardware_spec(actuator, sensor_noise, noise_seed),
-        "rest" if start is None else start,
-    )
+    with naming_dt(dt):
+        data = _native.simulate(
+            vehicle._to_native(),
+            controller._to_native(),
+            road._to_native(),
+            speed,
+            duration,
+            dt,
+            None if reference is None else reference._to_native(),
+            init,
+            hardware_spec(actuator, sensor_noise, noise_seed),
+            "rest" if start is None else start,
+        )
     meta = {
         "vehicle": vehicle,
         "controller": controller,
@@ -390,7 +396,7 @@ def simulate(
     }
     run = Run(data, meta)
     if vehicle.tyre == "linear":
-        _warn_liftoff(_run_liftoff(run), None, stacklevel=2)
+        _warn_liftoff(_run_liftoff(run), None, stacklevel=2, car=vehicle)
     return run
 
 
@@ -425,7 +431,8 @@ def _random_road_run(
     spec, *_ = batch_spec(vehicle, controller, road, 1, seed, speed, duration, dt,
                            [], 1, 0.0, DEFAULT_SEAT, 1, road_index, actuator,
                            sensor_noise, noise_seed, start, 4)  # fmt: skip
-    data = _native.replay(spec, 0)
+    with naming_dt(spec["dt"]):
+        data = _native.replay(spec, 0)
     data.pop("metrics")
     diverged = divergence_text(data.pop("diverged"))
     if diverged:
