@@ -265,6 +265,13 @@ impl Damper {
         h
     }
 
+    /// The steepest slope anywhere on the curve (its extrapolated ends included), N s/m: the
+    /// fastest a run can find the damper, which bounds the step RK4 needs
+    /// (`crate::linear::check_step`).
+    pub fn max_slope(&self) -> f64 {
+        (0..self.n - 1).map(|k| self.slope(k)).fold(0.0, f64::max)
+    }
+
     /// Slope at `v = 0`, N s/m: the mean of the two sides' where the curve has a kink there.
     pub fn small_signal_rate(&self) -> f64 {
         let h = self.hinges();

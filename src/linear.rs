@@ -527,6 +527,10 @@ pub(crate) fn eigenvector(a: &DMatrix<f64>, lambda: (f64, f64)) -> Option<Vec<Co
 /// region for some closed-loop mode, naming the mode. Every run and batch passes it first. With
 /// a semi-active damper the loop that runs is a passive car (the damper only dissipates), and
 /// the check is RK4's at the damper's hardest setting, naming `c_max`.
+///
+/// A car with damper curves is checked twice: as [`Vehicle::linearised`] (each curve at its
+/// small-signal rate, whose loop must be stable) and then, for the step only, with each curve
+/// replaced by its steepest slope ([`check_damper_step`]), since a run can be on that segment.
 pub fn check_step(
     vehicle: &Vehicle,
     controller: &Controller,
@@ -540,11 +544,12 @@ pub fn check_step(
     // make the loop that meets its demand unstable): the run is the passive car with a damper
     // between c_min and c_max at each corner, whose fastest mode is that of c_max, the stiffest
     // damping. The law's own loop is not what runs, so it is not checked here.
-    let lin = vehicle.linearised();
+    // (Beside a passive curve, at that curve's steepest slope.)
+    let [front, rear] = vehicle.damper_curves().map(|d| d.max_slope());
     let hardest = Vehicle {
-        csf: lin.csf + sa.c_max,
-        csr: lin.csr + sa.c_max,
-        ..lin
+        csf: front + sa.c_max,
+        csr: rear + sa.c_max,
+        ..vehicle.linearised()
     };
     match check_step_of_loop(&hardest, &Controller::Passive, &Actuator::IDEAL, dt) {
         Err(Error::StepTooLarge {
@@ -571,6 +576,71 @@ fn check_step_of_loop(
     let ss = state_space_with(vehicle, controller, actuator)?;
     let ev = eigenvalues_of(DMatrix::from_row_slice(ss.n, ss.n, &ss.a))?;
     stable_or_error(&ss, controller, actuator, &ev)?;
+    rk4_step_ok(vehicle, controller, actuator, &ev, dt)?;
+    check_damper_step(vehicle, controller, actuator, dt)
+}
+
+/// Refuses a damper curve too steep somewhere for RK4 at `dt`, naming `damper_front` or
+/// `damper_rear`: the step check on the loop with that axle's curve at its steepest slope
+/// ([`Damper::max_slope`](crate::damper::Damper::max_slope)), the other at its small-signal
+/// rate, then both steep. A damper's rate moves the eigenvalues far more towards larger
+/// `|lambda|` when it grows than when it falls (a flatter segment only takes damping away,
+/// leaving `|lambda|` near the undamped frequencies the small-signal check already bounds),
+/// so the steepest slope is the case to check. Its stability is not asked here: a
+/// piecewise-linear loop is not stable because its pieces are, nor unstable because one is
+/// not; the small-signal loop's stability is what [`check_step`] refuses on.
+pub fn check_damper_step(
+    vehicle: &Vehicle,
+    controller: &Controller,
+    actuator: &Actuator,
+    dt: f64,
+) -> Result<()> {
+    if !vehicle.has_damper_curves() {
+        return Ok(());
+    }
+    let lin = vehicle.linearised();
+    let [front, rear] = vehicle.damper_curves();
+    let (steep_f, steep_r) = (front.max_slope(), rear.max_slope());
+    let cases = [
+        ("damper_front", steep_f, lin.csr, steep_f, false),
+        ("damper_rear", lin.csf, steep_r, steep_r, false),
+        ("damper_front", steep_f, steep_r, steep_f, true),
+    ];
+    for (name, csf, csr, slope, both) in cases {
+        let steep = Vehicle { csf, csr, ..lin };
+        let ss = state_space_with(&steep, controller, actuator)?;
+        let ev = eigenvalues_of(DMatrix::from_row_slice(ss.n, ss.n, &ss.a))?;
+        if let Err(Error::StepTooLarge {
+            max_dt, mode, rate, ..
+        }) = rk4_step_ok(&steep, controller, actuator, &ev, dt)
+        {
+            let what = if both {
+                "damper_front and damper_rear at their steepest slopes".to_string()
+            } else {
+                format!("{name} at its steepest slope, {slope} N s/m,")
+            };
+            return Err(Error::invalid(
+                name,
+                format!("a curve whose steepest slope is {slope} N s/m"),
+                format!(
+                    "a curve RK4 can integrate at dt = {dt} s: with {what} the {mode} mode \
+                     ({rate:.1} rad/s) needs dt <= {max_dt:.3e} s; soften the curve's steepest \
+                     segment or lower dt"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The RK4 step check of a loop whose eigenvalues are `ev` (see [`check_step`]).
+fn rk4_step_ok(
+    vehicle: &Vehicle,
+    controller: &Controller,
+    actuator: &Actuator,
+    ev: &[(f64, f64)],
+    dt: f64,
+) -> Result<()> {
     let Some(&(re, im)) = ev
         .iter()
         .max_by(|p, q| p.0.hypot(p.1).total_cmp(&q.0.hypot(q.1)))
