@@ -419,15 +419,32 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 end: &w_end,
                 forces: CornerForces::zero(),
             };
-            // The controller's padded order is one of a few constants the loops unroll on.
+            // The controller's padded order is one of a few constants the loops unroll on. The
+            // plain loop has no user's law (order 0): compiling the other orders into it too
+            // would be four more copies of the step, never run.
             {
                 let (x, s, b) = (&mut x, &mut stage, &mut stages);
-                match n_ctrl {
-                    0 => rk4_active_in_place(x, &dx, dt, Active::<0> { reference, lag }, b, s),
-                    4 => rk4_active_in_place(x, &dx, dt, Active::<4> { reference, lag }, b, s),
-                    8 => rk4_active_in_place(x, &dx, dt, Active::<8> { reference, lag }, b, s),
-                    16 => rk4_active_in_place(x, &dx, dt, Active::<16> { reference, lag }, b, s),
-                    _ => rk4_active_in_place(x, &dx, dt, Active::<N_CTRL> { reference, lag }, b, s),
+                // (A branch on the constant itself: the code under its untaken arm is not
+                // generated at all, which a match on a value derived from it would not skip.)
+                if PLAIN {
+                    rk4_active_in_place(x, &dx, dt, Active::<0> { reference, lag }, b, s)
+                } else {
+                    match n_ctrl {
+                        0 => rk4_active_in_place(x, &dx, dt, Active::<0> { reference, lag }, b, s),
+                        4 => rk4_active_in_place(x, &dx, dt, Active::<4> { reference, lag }, b, s),
+                        8 => rk4_active_in_place(x, &dx, dt, Active::<8> { reference, lag }, b, s),
+                        16 => {
+                            rk4_active_in_place(x, &dx, dt, Active::<16> { reference, lag }, b, s)
+                        }
+                        _ => rk4_active_in_place(
+                            x,
+                            &dx,
+                            dt,
+                            Active::<N_CTRL> { reference, lag },
+                            b,
+                            s,
+                        ),
+                    }
                 }
             }
             // The inputs at t: the end stage's, unless the demand's limit from the right or the

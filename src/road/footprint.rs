@@ -260,7 +260,8 @@ mod tests {
 
     #[test]
     fn a_profile_under_a_footprint_is_its_moving_average() {
-        // Against the window mean of the profile's own interpolant (zero outside), by
+        // Against the window mean of the profile's own interpolant (held at its end heights
+        // past the data), by
         // Gauss-Legendre with panels ending at the sample points: a non-uniform grid (the
         // bisection lookup) and windows reaching past both ends.
         let x = vec![0.0, 0.3, 0.35, 1.0, 1.6, 1.75, 2.4];

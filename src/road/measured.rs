@@ -132,17 +132,25 @@ impl ProfileRoad {
         [self.cumulative(&self.left), self.cumulative(&self.right)]
     }
 
-    /// At `x`: the integrals `int_{-inf}^{x}` of both tracks' zero-extended interpolants (m^2,
-    /// from their [`Self::cumulative_tracks`] `cum`) and their heights (m, as
-    /// [`Road::sample`] gives them), from one segment lookup.
+    /// At `x`: the integrals `int_{x[0]}^{x}` (negative before `x[0]`) of both tracks'
+    /// interpolants held at their end heights past the data, as [`Road::sample`] holds them
+    /// (m^2, from their [`Self::cumulative_tracks`] `cum`), and their heights (m), from one
+    /// segment lookup.
     #[inline]
     pub(crate) fn integral_and_height(&self, cum: &[Vec<f64>; 2], x: f64) -> [[f64; 2]; 2] {
         let n = self.x.len();
         let Some(i) = self.segment(x) else {
-            // Outside the extent (or NaN): no height; the whole integral past the end.
-            let past = x > self.x[n - 1];
-            let total = |k: usize| if past { cum[k][n - 1] } else { 0.0 };
-            return [[total(0), total(1)], [0.0, 0.0]];
+            let tracks = [&self.left, &self.right];
+            let (end, base) = if x < self.x[0] {
+                (0, [0.0, 0.0])
+            } else if x > self.x[n - 1] {
+                (n - 1, [cum[0][n - 1], cum[1][n - 1]])
+            } else {
+                return [[f64::NAN; 2]; 2];
+            };
+            let run = x - self.x[end];
+            let h = [tracks[0][end], tracks[1][end]];
+            return [[base[0] + run * h[0], base[1] + run * h[1]], h];
         };
         let (x0, x1) = (self.x[i], self.x[i + 1]);
         let (u, h) = (x - x0, x1 - x0);
