@@ -118,11 +118,8 @@ class Damper(NativeHandle):
                          ("c_compression_high", c_compression_high),
                          ("c_rebound_high", c_rebound_high))
         }  # fmt: skip
-        return cls._of(
-            _native.Damper.bilinear(
-                check_real("c_compression", c_compression), check_real("c_rebound", c_rebound), **opt
-            )
-        )
+        low = check_real("c_compression", c_compression), check_real("c_rebound", c_rebound)
+        return cls._of(_native.Damper.bilinear(*low, **opt))
 
     def force_at(self, v: Any) -> Any:
         """``Fd(v)``, N, at velocities ``v`` (m/s, a number or an array of any shape)."""

@@ -744,7 +744,8 @@ def random_response(
     if linearise not in LINEARISE:
         raise param_error(
             "linearise",
-            f"linearise = {linearise!r} is invalid: expected one of {', '.join(map(repr, LINEARISE))}",
+            f"linearise = {linearise!r} is invalid: expected one of "
+            f"{', '.join(map(repr, LINEARISE))}",
         )
     args = (road, speed, outputs, f_max, grid_dx, seat, interpolated)
     curves = car.nonlinear_dampers if isinstance(car, Vehicle) else {}
@@ -762,8 +763,7 @@ def _gaussian_response(
     car: Vehicle, controller: Controller, curves: dict[str, Any], args: tuple[Any, ...]
 ) -> RandomResponse:
     """:func:`random_response` at the fixed point of the Gaussian-equivalent rates."""
-    linear = {name: car.damper_curves[k] for k, name in enumerate(DAMPER_FIELDS)}
-    rates = {name: d.small_signal_rate for name, d in linear.items()}
+    rates = {name: d.small_signal_rate for name, d in zip(DAMPER_FIELDS, car.damper_curves)}
     road, speed, _, f_max, grid_dx, seat, interpolated = args
     sigma = np.zeros(4)
     for iteration in range(1, GAUSSIAN_MAX_ITERATIONS + 1):

@@ -235,7 +235,11 @@ def _warn_liftoff(fraction: Any, where: Any, stacklevel: int, car: Any = None,
         n = int(np.count_nonzero(np.any(pulled > 0, axis=1)))
         at = f"{worst} on {where[row]} (the worst of {n} run(s) where it pulls)"
     vehicle = car(int(row)) if callable(car) else car
-    missing = [k for k in ("csf", "csr", "ct") if vehicle is not None and getattr(vehicle, k) == 0]
+    missing = []
+    if vehicle is not None:  # an axle whose damper curve (damper_front/rear) damps has dampers
+        front, rear = vehicle.damper_curves
+        missing = [k for k, zero in (("csf", front.max_slope == 0), ("csr", rear.max_slope == 0),
+                                     ("ct", vehicle.ct == 0)) if zero]  # fmt: skip
     if study:
         remedy = 'let the wheel leave the road with tyre = "unilateral" in [vehicle]'
     else:

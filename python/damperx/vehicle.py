@@ -168,14 +168,19 @@ class Vehicle(NativeHandle):
         Every number follows from Table 1 (ms 1500 kg, ksf 16000 N/m, ksr 17000 N/m,
         kt 190000 N/m, track w 1.59 m) and a stated rule:
 
-        - **Dampers**, ``Damper.bilinear(715, 2145)`` on both axles (N s/m, compression and
-          rebound, no knee). Rule: a body-heave damping ratio ``zeta = 0.3`` by MODEL.md's
-          estimate ``zeta = sum_i c_i / (2 sqrt(K_ride ms))``, ``K_ride = sum_i k_i kt /
-          (k_i + kt) = 2 (14757.3 + 15603.9) = 60722 N/m``, with one mean rate
-          ``c = (c_c + c_r) / 2`` at every corner: ``c = 0.3 * 2 sqrt(60722 * 1500) / 4 =
-          1431.6``, rounded to 1430; rebound to compression 3:1 gives
-          ``c_c = c / 2 = 715`` and ``c_r = 3 c / 2 = 2145``. (The full car's heave mode,
-          ``damperx.linear.modes``, comes out close to this quarter-car estimate.)
+        - **Dampers**, ``Damper.bilinear(845, 2535)`` on both axles (N s/m, compression and
+          rebound, no knee). Rule: a body-heave damping ratio ``zeta = 0.3``, with one mean
+          rate ``c = (c_c + c_r) / 2`` at every corner, by the quarter-car estimate with the
+          tyre in series, ``zeta = sum_i c_i (kt / (k_i + kt))^2 / (2 sqrt(K_ride ms))``,
+          ``K_ride = sum_i k_i kt / (k_i + kt) = 2 (14757.3 + 15603.9) = 60722 N/m``. (In the
+          body's heave mode the wheel follows the body by ``k_i / (k_i + kt)`` of its motion,
+          so the damper sees ``kt / (k_i + kt)`` of the body's velocity and acts on the body
+          with that factor squared, 0.8507 front and 0.8425 rear; MODEL.md's estimate without
+          it would read 0.35 here.) So ``c = 0.3 * 2 sqrt(60722 * 1500) / (2 (0.8507 +
+          0.8425)) = 5726.3 / 3.3864 = 1691.0``, rounded to 1690; rebound to compression 3:1
+          gives ``c_c = c / 2 = 845`` and ``c_r = 3 c / 2 = 2535``. The full car's heave mode
+          (``damperx.linear.modes``, dampers at their mean rate, pitch coupled) has
+          ``zeta = 0.303``.
         - **Anti-roll bars**, ``arb_front = 29800`` and ``arb_rear = 11900`` N m/rad. Rule:
           the bars double the roll stiffness the springs alone give, and 60 % of the total
           (springs plus bars, tyres taken rigid) is at the front. The total, not the bars'
@@ -189,8 +194,8 @@ class Vehicle(NativeHandle):
           0.2`` m (a passenger-car contact patch), the default bump stops.
         """
         return cls(
-            damper_front=Damper.bilinear(715.0, 2145.0),
-            damper_rear=Damper.bilinear(715.0, 2145.0),
+            damper_front=Damper.bilinear(845.0, 2535.0),
+            damper_rear=Damper.bilinear(845.0, 2535.0),
             arb_front=29800.0,
             arb_rear=11900.0,
             tyre="unilateral",

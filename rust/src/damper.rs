@@ -4,7 +4,7 @@
 
 use damperx::damper::Damper;
 use damperx::error::check_non_negative;
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
+use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
 use crate::errors::RaiseEngineError;

@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 from scipy import integrate, stats
 
+from conftest import tyre_pulls
+
 import damperx
 from damperx import Damper, linear
 
@@ -128,6 +130,7 @@ def test_vehicle_takes_curves_and_refuses_a_curve_with_a_rate() -> None:
     assert e.value.parameter == "damper_rear"
 
 
+@tyre_pulls
 def test_linear_damper_curve_runs_bit_identically_to_csf_csr() -> None:
     """Compared with: the same car with csf/csr (issue 25: to the bit, in simulate traces and
     in batch metrics)."""
@@ -209,7 +212,8 @@ def test_step_check_tries_each_curve_at_its_steepest_slope() -> None:
     with pytest.raises(damperx.ParameterError) as e:
         damperx.simulate(car, damperx.Passive(), damperx.FlatRoad(), speed=20.0, duration=0.1, dt=dt)
     assert e.value.parameter == "damper_front", e.value
-    assert "steepest slope" in str(e.value) and f"{dt_steep:.3e}" in str(e.value)
+    limit = float(str(e.value).split("needs dt <= ")[1].split(" s")[0])
+    assert "steepest slope" in str(e.value) and limit == pytest.approx(dt_steep, rel=1e-3)
     # the same dt on the car with the small-signal rate alone is fine
     damperx.simulate(damperx.Vehicle(csf=1500.0), damperx.Passive(), damperx.FlatRoad(),
                      speed=20.0, duration=0.1, dt=dt)  # fmt: skip

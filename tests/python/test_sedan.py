@@ -28,20 +28,22 @@ def test_sedan_is_the_paper_body_with_the_stated_hardware() -> None:
 
 
 def test_sedan_heave_damping_ratio_is_about_0_3() -> None:
-    """Compared with: MODEL.md's estimate zeta = sum c_i / (2 sqrt(K_ride ms)) computed here
-    from Table 1 (within 0.5 %), and the full car's heave mode from linear.modes (the
-    eigenvalues of the engine's state space at the dampers' mean rates), within 0.3 +- 0.03."""
+    """Compared with: the rule's quarter-car estimate (tyre in series) computed here from
+    Table 1, within 0.5 % of 0.3, and the full car's heave mode from linear.modes (the
+    eigenvalues of the engine's state space at the dampers' mean rates, pitch coupled),
+    within 0.3 +- 0.01."""
     car = damperx.Vehicle.sedan()
     k = np.array([TABLE1.ksf] * 2 + [TABLE1.ksr] * 2)
-    k_ride = float(np.sum(k * TABLE1.kt / (k + TABLE1.kt)))
-    c = [car.damper_front.small_signal_rate] * 2 + [car.damper_rear.small_signal_rate] * 2
-    zeta_est = sum(c) / (2 * math.sqrt(k_ride * TABLE1.ms))
+    series = TABLE1.kt / (k + TABLE1.kt)
+    k_ride = float(np.sum(k * series))
+    c = np.array([car.damper_front.small_signal_rate] * 2 + [car.damper_rear.small_signal_rate] * 2)
+    zeta_est = float(np.sum(c * series**2)) / (2 * math.sqrt(k_ride * TABLE1.ms))
     assert zeta_est == pytest.approx(0.3, rel=5e-3)
-    with pytest.warns(damperx.LinearisationWarning, match="small-signal rate 1430 N s/m"):
+    with pytest.warns(damperx.LinearisationWarning, match="small-signal rate 1690 N s/m"):
         m = linear.modes(car, damperx.Passive())
     heave = m[m.label == "heave"]
     assert len(heave) == 1
-    assert float(heave.zeta.iloc[0]) == pytest.approx(0.3, abs=0.03)
+    assert float(heave.zeta.iloc[0]) == pytest.approx(0.3, abs=0.01)
 
 
 def test_sedan_puts_60_percent_of_the_roll_stiffness_at_the_front() -> None:
