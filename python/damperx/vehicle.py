@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -63,7 +64,8 @@ class Vehicle(NativeHandle):
         Optional passive damper rate, front and rear, N s/m (0 in the paper).
     damper_front, damper_rear : Damper or None
         The front and rear dampers' force-velocity curve (:class:`damperx.Damper`, per
-        corner), in place of ``csf`` / ``csr`` (None: the linear rate). The kernel evaluates
+        corner), in place of ``csf`` / ``csr`` (None: the linear rate); a mapping
+        ``{"velocity": ..., "force": ...}`` (``dataclasses.asdict``'s form) is made a Damper. The kernel evaluates
         the curve exactly; ``damperx.linear`` uses its small-signal rate (and warns,
         ``LinearisationWarning``, when the curve is not a straight line) or, in
         ``random_response(linearise="gaussian")``, its Gaussian-equivalent rate. A curve and a
@@ -137,7 +139,10 @@ class Vehicle(NativeHandle):
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
             if f.name in DAMPER_FIELDS:
-                if value is not None and not isinstance(value, Damper):
+                # the table as dataclasses.asdict gives it, so Vehicle(**asdict(car)) is car
+                if isinstance(value, Mapping) and set(value) == {"velocity", "force"}:
+                    object.__setattr__(self, f.name, Damper(value["velocity"], value["force"]))
+                elif value is not None and not isinstance(value, Damper):
                     raise param_error(
                         f.name,
                         f"{f.name} = {value!r} is invalid: expected a damperx.Damper or None",

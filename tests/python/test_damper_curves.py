@@ -7,6 +7,7 @@ the step limit of a loop written with the steep rate.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -126,8 +127,14 @@ def test_vehicle_takes_curves_and_refuses_a_curve_with_a_rate() -> None:
         car.replace(csr=500.0, damper_rear=Damper.linear(1.0))
     assert e.value.parameter == "damper_rear" and "csr" in str(e.value)
     with pytest.raises(damperx.ParameterError) as e:
-        damperx.Vehicle(damper_rear={"velocity": [0, 1], "force": [0, 1]})  # type: ignore[arg-type]
+        damperx.Vehicle(damper_rear=1500.0)  # type: ignore[arg-type]
     assert e.value.parameter == "damper_rear"
+    with pytest.raises(damperx.ParameterError) as e:
+        damperx.Vehicle(damper_rear={"velocity": [0, 1]})  # type: ignore[arg-type]
+    assert e.value.parameter == "damper_rear"
+    # dataclasses.asdict's form round-trips
+    sedan = damperx.Vehicle.sedan()
+    assert damperx.Vehicle(**dataclasses.asdict(sedan)) == sedan
 
 
 @tyre_pulls

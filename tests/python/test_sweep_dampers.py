@@ -17,6 +17,11 @@ BASE = {
 }
 
 
+#: Equality with independent batches is what these sweeps test, not stationarity.
+stationarity_not_tested = pytest.mark.filterwarnings("ignore::damperx.NonStationaryWarning")
+
+
+@stationarity_not_tested
 def test_bilinear_keys_are_axes_and_ranges_with_columns_and_rows_of_that_car() -> None:
     """Compared with: damperx.Vehicle(damper_front=Damper.bilinear(...)) built here for each
     point, and damperx.batch of that car on the same roads (bit-equal rows)."""
