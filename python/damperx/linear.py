@@ -626,6 +626,13 @@ class RandomResponse:
         shifts the mean position of an asymmetric damper's car). Empty otherwise.
     iterations : int
         Iterations the Gaussian fixed point took (0 otherwise).
+    mean : pandas.Series or None
+        With ``linearise="gaussian"``: the mean of each output (its unit), the loop's static
+        response to the curves' mean forces (``damper_mean_force``, acting between body and
+        wheel): an asymmetric damper stiffer in rebound pulls the body down (jacking down).
+        ``rms`` is then the RMS about zero, ``sqrt(variance + mean^2)``, as ``damperx.batch``
+        measures it; ``psd`` and ``weighted`` (accelerations, of mean 0) are the fluctuations.
+        None otherwise (no mean).
     """
 
     rms: Any
@@ -638,6 +645,7 @@ class RandomResponse:
     coherency: np.ndarray
     damper_rates: dict[str, float] = dataclasses.field(default_factory=dict)
     linearise: str = "small_signal"
+    mean: Any = None
     damper_mean_force: dict[str, float] = dataclasses.field(default_factory=dict)
     iterations: int = 0
 
@@ -769,7 +777,8 @@ def _gaussian_response(
     for iteration in range(1, GAUSSIAN_MAX_ITERATIONS + 1):
         lin = _with_rates(car, rates)
         _, sigma = _random_response(lin, controller, road, speed, ["heave"], f_max, grid_dx,
-                                    seat, interpolated, damper_velocity=True)  # fmt: skip
+                                    seat, interpolated, damper_velocity=True,
+                                    error_estimate=False)  # fmt: skip
         new = dict(rates)
         for name, d in curves.items():
             corners = sigma[:2] if name == "damper_front" else sigma[2:]
@@ -785,19 +794,44 @@ def _gaussian_response(
             f"{GAUSSIAN_MAX_ITERATIONS} iterations (last rates {shown}, still moving by "
             f"{moved:.2e} of themselves): use linearise='small_signal' or damperx.batch"
         )
-    resp, sigma = _random_response(_with_rates(car, rates), controller, *args,
-                                   damper_velocity=True)  # fmt: skip
-    mean = {}
-    for name, d in curves.items():
-        corners = sigma[:2] if name == "damper_front" else sigma[2:]
-        mean[name] = 0.5 * sum(d.gaussian_mean_force(float(sg)) for sg in corners)
+    lin = _with_rates(car, rates)
+    resp, sigma = _random_response(lin, controller, *args, damper_velocity=True)
+    # Each corner's mean damper force E[Fd(v_i)] acts between body and wheel like a constant
+    # corner force -E[Fd] (positive pushing the body up): the loop's static response to it is
+    # the mean of every output, which the RMS about zero (what damperx.batch reports) holds.
+    curve_of = [car.damper_curves[0]] * 2 + [car.damper_curves[1]] * 2
+    m = np.array([d.gaussian_mean_force(float(sg)) for d, sg in zip(curve_of, sigma)])
+    mean = _static_mean(lin, controller, -m, seat).reindex(resp.rms.index)
+    rms = np.sqrt(resp.rms**2 + mean**2)
     return dataclasses.replace(
         resp,
+        rms=rms,
+        mean=mean,
         damper_rates={n: rates[n] for n in curves},
-        damper_mean_force=mean,
+        damper_mean_force={n: float(m[:2].mean() if n == "damper_front" else m[2:].mean())
+                           for n in curves},  # fmt: skip
         linearise="gaussian",
         iterations=iteration,
     )
+
+
+def _static_mean(car: Vehicle, controller: Controller, force: np.ndarray,
+                 seat: tuple[float, float]) -> Any:
+    """Every output's steady value (:data:`OUTPUT_NAMES`) under constant extra corner forces
+    ``force`` (N, fl fr rl rr, acting between body and wheel, positive pushing the body up):
+    ``x = -A^-1 Bu f`` of the closed loop and ``y = C x + Du f`` (``Du`` the accelerations'
+    direct part, so they come out 0; the forces are not the actuator's)."""
+    import pandas as pd
+
+    p = _native.control_plant(car._to_native(), controller._to_native(), [])
+    A, Bu = np.asarray(p["A"], float), np.asarray(p["Bu"], float)
+    x = np.linalg.solve(A, -Bu @ force)
+    out = _outputs(car, controller, seat)
+    du = np.zeros((len(out.names), 4))
+    for row, state in ((3, 1), (4, 3), (5, 5)):
+        du[row] = Bu[state]
+    du[6] = Bu[1] - seat[0] * Bu[3] + seat[1] * Bu[5]
+    return pd.Series(out.C @ x + du @ force, index=list(out.names))
 
 
 def _with_rates(car: Vehicle, rates: dict[str, float]) -> Vehicle:
@@ -821,9 +855,12 @@ def _random_response(
     seat: tuple[float, float],
     interpolated: bool,
     damper_velocity: bool = False,
+    error_estimate: bool = True,
 ) -> tuple[RandomResponse, np.ndarray]:
     """:func:`random_response` of the linear model without the warning; with
-    ``damper_velocity``, also the RMS suspension velocity of each corner (m/s)."""
+    ``damper_velocity``, also the RMS suspension velocity of each corner (m/s). Without
+    ``error_estimate`` the 4-point rule is skipped (``rel_error`` NaN): the Gaussian fixed
+    point's iterations need only the values."""
     import pandas as pd
 
     if not isinstance(road, ISO8608Road):
@@ -900,7 +937,8 @@ def _random_response(
         return ms, wms, f, wq, S, np.stack([G, rho])
 
     ms8, wms8, f, wq, S, (G, rho) = mean_squares(8)
-    ms4, wms4, *_ = mean_squares(4)
+    ms4, wms4 = (mean_squares(4)[:2] if error_estimate
+                 else (np.full_like(ms8, np.nan), np.full_like(wms8, np.nan)))  # fmt: skip
     keep = len(out.names) - n_rates
     sigma = np.sqrt(ms8[keep:])
     ms8, ms4, S = ms8[:keep], ms4[:keep], S[:, :keep]

@@ -7,6 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from conftest import tyre_pulls
+
 import damperx
 from damperx import Damper, linear
 
@@ -39,6 +41,8 @@ def _errors(car: damperx.Vehicle, how: str) -> dict[str, float]:
     return rr, rr.metrics()
 
 
+# the linear tyre (the model linearised) pulls on ~6 % of the roads, ~0.5 % of the time
+@tyre_pulls
 def test_gaussian_fixed_point_matches_the_ensemble_on_a_symmetric_knee() -> None:
     """Compared with: a 2000-road damperx.batch of the car with the curves themselves (the
     kernel evaluates them), class C at 20 m/s, stationary start, 4 s: seat a_w and RMS travel
@@ -55,22 +59,29 @@ def test_gaussian_fixed_point_matches_the_ensemble_on_a_symmetric_knee() -> None
         assert abs(small[col] / ens[col] - 1) > 2 * abs(err), col
     assert rr.linearise == "gaussian" and set(rr.damper_rates) == {"damper_front", "damper_rear"}
     assert all(800.0 < c < 2500.0 for c in rr.damper_rates.values())
-    # an odd curve has no mean force
+    # an odd curve has no mean force, so no mean
     assert all(abs(f) < 1e-9 for f in rr.damper_mean_force.values())
+    assert np.abs(rr.mean.to_numpy()).max() < 1e-12
 
 
+# the linear tyre (the model linearised) pulls on ~6 % of the roads, ~0.5 % of the time
+@tyre_pulls
 def test_gaussian_fixed_point_on_a_3_to_1_damper_error_is_bounded() -> None:
     """Compared with: the same 2000-road ensemble for a 3:1 rebound:compression knee damper.
-    The Gaussian linearisation treats the velocity as zero-mean Gaussian and leaves out the
-    mean force an asymmetric curve adds (which lowers the body): the errors measured are
-    documented in docs/hardware.md and bounded here at 8 %."""
+    Measured (docs/hardware.md): seat a_w -1.7 %, RMS travel -3.2 to -4.1 %, with the mean
+    the curves' mean force gives (the body pulled down ~1 cm: jacking down); without that mean
+    the travel would miss by over 20 %. Bounded here at 3 % (seat) and 6 % (travel)."""
     car = damperx.Vehicle(damper_front=ASYMMETRIC, damper_rear=ASYMMETRIC)
     ens = _ensemble(car)
     rr, gauss = _errors(car, "gaussian")
-    for col in ("seat_aw", *TRAVEL):
-        err = gauss[col] / ens[col] - 1
-        assert abs(err) < 0.08, f"{col}: gaussian {gauss[col]:.4g} vs batch {ens[col]:.4g}"
-    assert all(f > 0 for f in rr.damper_mean_force.values())  # rebound is the stiffer side
+    assert abs(gauss["seat_aw"] / ens["seat_aw"] - 1) < 0.03
+    for c, col in zip(damperx.CORNERS, TRAVEL):
+        assert abs(gauss[col] / ens[col] - 1) < 0.06, f"{col}: {gauss[col]:.4g} vs {ens[col]:.4g}"
+        fluctuation = np.sqrt(gauss[col] ** 2 - rr.mean[f"travel_{c}"] ** 2)
+        assert fluctuation / ens[col] - 1 < -0.15, col
+        assert rr.mean[f"travel_{c}"] < -0.005  # the body sits lower: rebound is stiffer
+    assert all(f > 0 for f in rr.damper_mean_force.values())
+    assert abs(rr.mean["seat_accel"]) < 1e-9 and abs(rr.mean["tyre_load_fl"]) < 1e-6
 
 
 def test_fixed_point_is_its_own_definition_and_orders_as_the_curve_bends() -> None:
