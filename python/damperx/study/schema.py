@@ -257,8 +257,9 @@ def config_help() -> str:
              "csf/csr: Damper.bilinear's " + keys("vehicle", {
                  k: _FLOAT for k in _DAMPER_KEYS if k.startswith("damper_front_")}).replace(
                  "damper_front_", "") + " (c_compression and c_rebound required; each an axis "
-             "or a range; also [vehicle] keys damper_front_c_rebound ...), or a table velocity "
-             "(m/s) and force (N), lists making one curve, never an axis"),
+             "or a range), or a table velocity (m/s) and force (N), lists making one curve, "
+             "never an axis; in [vehicle] (and as sweep axes) the same keys read "
+             + ", ".join(_DAMPER_KEYS)),
             ("[controller]", "type = " + " | ".join(_CONTROLLER_TYPES) + "; bm defaults to -am")]
     for kind, fields in _CONTROLLER_TYPES.items():
         if fields:
