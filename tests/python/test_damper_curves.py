@@ -7,12 +7,15 @@ the step limit of a loop written with the steep rate.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
 import numpy as np
 import pytest
 from scipy import integrate, stats
+
+from conftest import tyre_pulls
 
 import damperx
 from damperx import Damper, linear
@@ -124,10 +127,17 @@ def test_vehicle_takes_curves_and_refuses_a_curve_with_a_rate() -> None:
         car.replace(csr=500.0, damper_rear=Damper.linear(1.0))
     assert e.value.parameter == "damper_rear" and "csr" in str(e.value)
     with pytest.raises(damperx.ParameterError) as e:
-        damperx.Vehicle(damper_rear={"velocity": [0, 1], "force": [0, 1]})  # type: ignore[arg-type]
+        damperx.Vehicle(damper_rear=1500.0)  # type: ignore[arg-type]
     assert e.value.parameter == "damper_rear"
+    with pytest.raises(damperx.ParameterError) as e:
+        damperx.Vehicle(damper_rear={"velocity": [0, 1]})  # type: ignore[arg-type]
+    assert e.value.parameter == "damper_rear"
+    # dataclasses.asdict's form round-trips
+    sedan = damperx.Vehicle.sedan()
+    assert damperx.Vehicle(**dataclasses.asdict(sedan)) == sedan
 
 
+@tyre_pulls
 def test_linear_damper_curve_runs_bit_identically_to_csf_csr() -> None:
     """Compared with: the same car with csf/csr (issue 25: to the bit, in simulate traces and
     in batch metrics)."""
@@ -209,7 +219,8 @@ def test_step_check_tries_each_curve_at_its_steepest_slope() -> None:
     with pytest.raises(damperx.ParameterError) as e:
         damperx.simulate(car, damperx.Passive(), damperx.FlatRoad(), speed=20.0, duration=0.1, dt=dt)
     assert e.value.parameter == "damper_front", e.value
-    assert "steepest slope" in str(e.value) and f"{dt_steep:.3e}" in str(e.value)
+    limit = float(str(e.value).split("needs dt <= ")[1].split(" s")[0])
+    assert "steepest slope" in str(e.value) and limit == pytest.approx(dt_steep, rel=1e-3)
     # the same dt on the car with the small-signal rate alone is fine
     damperx.simulate(damperx.Vehicle(csf=1500.0), damperx.Passive(), damperx.FlatRoad(),
                      speed=20.0, duration=0.1, dt=dt)  # fmt: skip
