@@ -142,7 +142,8 @@ _SI_BASE = {
     "seat_crest_factor": "1", "comfort_level": "1", "comfort": "",
     "tyre_load_ratio": "1", "saturation_fraction": "1", "saturation_events": "1",
     "saturation_longest": "s", "liftoff_fraction": "1", "liftoff_events": "1",
-    "bump_stop_fraction": "1", "diverged": "1", "divergence": "", "refused": "", "n_diverged": "1",
+    "bump_stop_fraction": "1", "damper_power": "W", "clip_fraction": "1", "diverged": "1",
+    "divergence": "", "refused": "", "n_diverged": "1",
     "n_roads": "1", "point": "1", "road": "1", "controller": "",
     # parameters of a sweep's rows
     "ms": "kg", "mu": "kg", "ksf": "N/m", "ksr": "N/m", "kt": "N/m", "ixx": "kg m^2",
