@@ -695,7 +695,8 @@ impl Batch {
             } else {
                 continue;
             };
-            let ss = crate::linear::state_space_with(pair.0, pair.1, act)?;
+            let (car, law, device) = crate::linear::linear_part(pair.0, pair.1, act);
+            let ss = crate::linear::state_space_with(&car, &law, &device)?;
             let a = nalgebra::DMatrix::from_row_slice(ss.n, ss.n, &ss.a);
             let ev = crate::linear::eigenvalues_of(a)?;
             if let Some(mode) = slowest_mode(&ev) {
@@ -703,7 +704,7 @@ impl Batch {
                 if share > NONSTATIONARY_SHARE && worst.as_ref().is_none_or(|w| share > w.share) {
                     worst = Some(NonStationary {
                         mode,
-                        name: crate::linear::mode_name(&ss, pair.1, act, (mode.re, mode.im)),
+                        name: crate::linear::mode_name(&ss, &law, &device, (mode.re, mode.im)),
                         share,
                         reason: reason.to_string(),
                     });

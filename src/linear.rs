@@ -566,6 +566,32 @@ pub fn check_step(
     }
 }
 
+/// The linear loop a run of (vehicle, controller, actuator) starts from and is compared with
+/// (the stationary start, the start-up transient's slowest mode): the loop itself, but for a
+/// semi-active damper the passive car with the damper held at `c_min` (its softest, beside
+/// the car's own dampers, curves at their small-signal rates) and no control. A semi-active
+/// loop only ever dissipates more than that car, and the loop that would meet every demand
+/// is not one it runs (a groundhook law's would grow). A user's controller states then start
+/// at 0.
+pub fn linear_part(
+    vehicle: &Vehicle,
+    controller: &Controller,
+    actuator: &Actuator,
+) -> (Vehicle, Controller, Actuator) {
+    match actuator.semi_active {
+        Some(sa) => {
+            let lin = vehicle.linearised();
+            let soft = Vehicle {
+                csf: lin.csf + sa.c_min,
+                csr: lin.csr + sa.c_min,
+                ..lin
+            };
+            (soft, Controller::Passive, Actuator::IDEAL)
+        }
+        None => (*vehicle, controller.clone(), *actuator),
+    }
+}
+
 /// [`check_step`] of the loop as [`state_space_with`] linearises it.
 fn check_step_of_loop(
     vehicle: &Vehicle,

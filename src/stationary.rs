@@ -307,6 +307,9 @@ impl StationaryResponse {
     /// (saturation and rate limit left out). Errors, naming `start`, when the loop is not
     /// asymptotically stable: it then has no stationary response.
     pub fn new(vehicle: &Vehicle, controller: &Controller, actuator: &Actuator) -> Result<Self> {
+        let (vehicle, controller, actuator) =
+            crate::linear::linear_part(vehicle, controller, actuator);
+        let (vehicle, controller, actuator) = (&vehicle, &controller, &actuator);
         let ss = state_space_with(vehicle, controller, actuator)?;
         // The LMFC reference model is driven by the demand alone, which a road run does not
         // have: it stays at rest, so its states (and their repeated eigenvalue am) are left

@@ -70,7 +70,9 @@ class SemiActiveDamper:
     corner's dampers dissipate (``damper_power_*``, W) and the share of samples whose demand
     lay outside the achievable band (``clip_fraction_*``). The loop is not linear:
     ``damperx.linear`` describes the car without it, and a stationary start begins from the
-    loop whose demand is met (the warning on stationarity says so).
+    stationary state of the car with the valve held at ``c_min`` and no control (the
+    dissipation the damper always gives; a controller's own states start at 0), which the
+    warning on stationarity names.
 
     Parameters
     ----------
