@@ -779,7 +779,33 @@ impl<T: Real> Coeffs<T> {
         dx: &mut [T; N_STATE],
         f: &mut CornerForces<T>,
     ) {
+        // On the constant PLAIN itself, so the plain form generates one body, not five.
+        if PLAIN {
+            self.eval_into_at::<PLAIN, 0>(x, w, dx, f)
+        } else {
+            match self.padded_order() {
+                0 => self.eval_into_at::<PLAIN, 0>(x, w, dx, f),
+                4 => self.eval_into_at::<PLAIN, 4>(x, w, dx, f),
+                8 => self.eval_into_at::<PLAIN, 8>(x, w, dx, f),
+                16 => self.eval_into_at::<PLAIN, 16>(x, w, dx, f),
+                _ => self.eval_into_at::<PLAIN, N_CTRL>(x, w, dx, f),
+            }
+        }
+    }
+
+    /// [`Coeffs::eval_into_as`] for a group whose padded order is `NC`
+    /// ([`Coeffs::padded_order`]): the user's law is evaluated at that order only, so a march
+    /// compiled per order holds one copy of the law's loops, not one per order.
+    #[inline(always)]
+    pub fn eval_into_at<const PLAIN: bool, const NC: usize>(
+        &self,
+        x: &[T; N_STATE],
+        w: &Inputs<T>,
+        dx: &mut [T; N_STATE],
+        f: &mut CornerForces<T>,
+    ) {
         debug_assert!(!PLAIN || self.is_plain());
+        debug_assert_eq!(self.padded_order(), NC);
         let lti = if PLAIN { None } else { self.lti.as_deref() };
         // What the controller measures: the body states plus sensor noise.
         let (mut y, mut dy) = ([x[0], x[2], x[4]], [x[1], x[3], x[5]]);
@@ -815,13 +841,7 @@ impl<T: Real> Coeffs<T> {
             }
             let yd = &ym[..l.n_direct];
             let mut um = [zero; 3];
-            match l.stride {
-                0 => l.eval::<0>(x, yd, dx, &mut um, &mut lti_force),
-                4 => l.eval::<4>(x, yd, dx, &mut um, &mut lti_force),
-                8 => l.eval::<8>(x, yd, dx, &mut um, &mut lti_force),
-                16 => l.eval::<16>(x, yd, dx, &mut um, &mut lti_force),
-                _ => l.eval::<N_CTRL>(x, yd, dx, &mut um, &mut lti_force),
-            }
+            l.eval::<NC>(x, yd, dx, &mut um, &mut lti_force);
             if l.has_mode {
                 for j in 0..3 {
                     u[j] = u[j] + um[j];

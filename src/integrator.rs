@@ -221,20 +221,23 @@ impl NoiseSpec {
     }
 }
 
-/// The closed loop's derivative at the middle and end stages of one step (`PLAIN`: see
-/// [`Coeffs::eval_into_as`]).
-struct Stages<'a, T, const PLAIN: bool> {
+/// The closed loop's derivative at the middle and end stages of one step (`PLAIN`, `NC`: see
+/// [`Coeffs::eval_into_at`]).
+struct Stages<'a, T, const PLAIN: bool, const NC: usize> {
     coeffs: &'a Coeffs<T>,
     mid: &'a Inputs<T>,
     end: &'a Inputs<T>,
     forces: CornerForces<T>,
 }
 
-impl<T: Real, const PLAIN: bool> Derivative<T, N_STATE> for Stages<'_, T, PLAIN> {
+impl<T: Real, const PLAIN: bool, const NC: usize> Derivative<T, N_STATE>
+    for Stages<'_, T, PLAIN, NC>
+{
     #[inline(always)]
     fn eval(&mut self, x: &[T; N_STATE], end: bool, k: &mut [T; N_STATE]) {
         let w = if end { self.end } else { self.mid };
-        self.coeffs.eval_into_as::<PLAIN>(x, w, k, &mut self.forces)
+        self.coeffs
+            .eval_into_at::<PLAIN, NC>(x, w, k, &mut self.forces)
     }
 }
 
@@ -413,38 +416,33 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
                 }
                 w_end.noise = next;
             }
-            let mut stage = Stages::<T, PLAIN> {
-                coeffs: &self.coeffs,
-                mid: &w_mid,
-                end: &w_end,
-                forces: CornerForces::zero(),
-            };
-            // The controller's padded order is one of a few constants the loops unroll on. The
-            // plain loop has no user's law (order 0): compiling the other orders into it too
-            // would be four more copies of the step, never run.
-            {
-                let (x, s, b) = (&mut x, &mut stage, &mut stages);
-                // (A branch on the constant itself: the code under its untaken arm is not
-                // generated at all, which a match on a value derived from it would not skip.)
-                if PLAIN {
-                    rk4_active_in_place(x, &dx, dt, Active::<0> { reference, lag }, b, s)
-                } else {
-                    match n_ctrl {
-                        0 => rk4_active_in_place(x, &dx, dt, Active::<0> { reference, lag }, b, s),
-                        4 => rk4_active_in_place(x, &dx, dt, Active::<4> { reference, lag }, b, s),
-                        8 => rk4_active_in_place(x, &dx, dt, Active::<8> { reference, lag }, b, s),
-                        16 => {
-                            rk4_active_in_place(x, &dx, dt, Active::<16> { reference, lag }, b, s)
-                        }
-                        _ => rk4_active_in_place(
-                            x,
-                            &dx,
-                            dt,
-                            Active::<N_CTRL> { reference, lag },
-                            b,
-                            s,
-                        ),
-                    }
+            // The controller's padded order is one of a few constants the loops unroll on, and
+            // each step is compiled for its one order (the derivative evaluates only that
+            // order's law). The plain loop has no user's law (order 0): compiling the other
+            // orders into it too would be four more copies of the step, never run. (A branch on
+            // the constant PLAIN itself: the code under its untaken arm is not generated at
+            // all, which a match on a value derived from it would not skip.)
+            macro_rules! step {
+                ($nc:expr) => {{
+                    let mut stage = Stages::<T, PLAIN, { $nc }> {
+                        coeffs: &self.coeffs,
+                        mid: &w_mid,
+                        end: &w_end,
+                        forces: CornerForces::zero(),
+                    };
+                    let active = Active::<{ $nc }> { reference, lag };
+                    rk4_active_in_place(&mut x, &dx, dt, active, &mut stages, &mut stage)
+                }};
+            }
+            if PLAIN {
+                step!(0)
+            } else {
+                match n_ctrl {
+                    0 => step!(0),
+                    4 => step!(4),
+                    8 => step!(8),
+                    16 => step!(16),
+                    _ => step!(N_CTRL),
                 }
             }
             // The inputs at t: the end stage's, unless the demand's limit from the right or the
