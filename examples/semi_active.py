@@ -8,11 +8,13 @@ started stationary, compared road by road (one ``damperx.compare`` call):
   passive ones;
 - ``LMFC (semi-active)``: the paper's Table 2 LMFC on that semi-active damper (its demand
   clipped to what the damper can produce);
-- ``LMFC (ideal)``: the same LMFC on the paper's ideal actuator beside the passive dampers;
+- ``LMFC (ideal)``: the same LMFC on the paper's ideal actuator;
 - ``LMFC (1050 N)``: that actuator saturated at 1050 N.
 
-The semi-active damper replaces the passive one at each corner and spans its rates:
-``SEMI_ACTIVE`` below (a CDC valve's 0.3-4 kN s/m, answering in 15 ms).
+In the four controlled set-ups the device replaces the passive dampers (as in the paper's car,
+which has none), so the three LMFC set-ups differ only in what delivers the force. The
+semi-active damper spans the passive rates: ``SEMI_ACTIVE`` below (a CDC valve's 0.3-4 kN s/m,
+answering in 15 ms).
 
 Run ``python examples/semi_active.py [n_roads] [figure.png]``; ``scripts/findings.py`` runs
 :func:`run` for the README's table.
@@ -49,8 +51,8 @@ def setups() -> dict[str, dict[str, Any]]:
         "skyhook (semi-active)": {"car": bare, "controller": damperx.Skyhook(c_sky=C_SKY),
                                   "actuator": SEMI_ACTIVE},
         "LMFC (semi-active)": {"car": bare, "controller": lmfc, "actuator": SEMI_ACTIVE},
-        "LMFC (ideal)": {"car": sedan, "controller": lmfc},
-        "LMFC (1050 N)": {"car": sedan, "controller": lmfc,
+        "LMFC (ideal)": {"car": bare, "controller": lmfc},
+        "LMFC (1050 N)": {"car": bare, "controller": lmfc,
                           "actuator": damperx.Actuator(saturation=1050.0)},
     }  # fmt: skip
 
