@@ -1,4 +1,4 @@
-"""How much of LMFC's gain survives on a damper that can only dissipate?
+"""How much of LMFC's gain over a passive car survives on a damper that can only dissipate?
 
 Five set-ups of ``damperx.Vehicle.sedan()`` on the same ISO 8608 class C roads at 20 m/s,
 started stationary, compared road by road (one ``damperx.compare`` call):
@@ -31,8 +31,11 @@ import damperx
 SEMI_ACTIVE = damperx.SemiActiveDamper(c_min=300.0, c_max=4000.0, response_time=0.015)
 #: The skyhook rate of the clipped skyhook law, N s/m.
 C_SKY = 4000.0
-#: Speed (m/s), duration (s) of each road.
-SPEED, DURATION = 20.0, 10.0
+#: Speed (m/s), duration (s) of each road, and the warm-up before it (s): the semi-active
+#: loops start from the car with the valve at c_min, whose heave mode decays with a time
+#: constant of ~3 s, and the bare car's wheel hop under the ideal LMFC in ~2.3 s; after 6 s
+#: what is left of either start is under NonStationaryWarning's 1 % of the mean squares.
+SPEED, DURATION, WARMUP = 20.0, 10.0, 6.0
 
 #: Columns of the table: (label, how to read it from a batch's metrics).
 COLUMNS = (
@@ -88,7 +91,8 @@ def run(n_roads: int, seed: int) -> damperx.Comparison:
         # the ideal LMFC pulls a tyre now and then; the table states the validity figures
         warnings.simplefilter("ignore", damperx.ModelValidityWarning)
         return damperx.compare(setups(), road=damperx.ISO8608Road("C"), n_roads=n_roads,
-                               seed=seed, speed=SPEED, duration=DURATION, progress=False)  # fmt: skip
+                               seed=seed, speed=SPEED, duration=DURATION, warmup=WARMUP,
+                               progress=False)  # fmt: skip
 
 
 def figure(cmp: damperx.Comparison, path: str) -> None:

@@ -465,21 +465,11 @@ SEMI_FORMATS = {"seat a_w (m/s^2)": (".3f", "m/s^2"), "pitch a_w (rad/s^2)": (".
                 "dissipated (W)": (".0f", "W"), "actuator power (W)": (".0f", "W")}  # fmt: skip
 
 
-def _share(a: Any, b: Any, base: Any, what: str) -> Finding:
-    """``100 mean(base - a) / mean(base - b)`` %, paired, with its delta-method standard
-    error: the share of b's gain over base that a keeps."""
-    d1 = np.asarray(base, float) - np.asarray(a, float)
-    d2 = np.asarray(base, float) - np.asarray(b, float)
-    r = d1.mean() / d2.mean()
-    se = (d1 - r * d2).std(ddof=1) / math.sqrt(d1.size) / abs(d2.mean())
-    return Finding(100.0 * r, 100.0 * float(se), "%", ".0f", what)
-
-
 @section(
     "semi_active",
-    "examples/semi_active.py: Vehicle.sedan() passive, with a clipped skyhook and with Table 2 "
-    "LMFC on a semi-active damper (0.3-4 kN s/m, 15 ms) in place of its dampers, and LMFC on "
-    "an ideal and on a 1050 N actuator beside them; class C, 20 m/s, 10 s after the stationary "
+    "examples/semi_active.py: Vehicle.sedan() passive; and without its dampers, a clipped "
+    "skyhook and Table 2 LMFC on a semi-active damper (0.3-4 kN s/m, 15 ms), LMFC on an ideal "
+    "and on a 1050 N actuator; class C, 20 m/s, 10 s after a 6 s warm-up from the stationary "
     "start",
     n_roads=1000, seed=2025, held_out=(200, 106), tables={"semi_active": _semi_table},
 )
@@ -493,13 +483,14 @@ def semi_active(n_roads: int, seed: int, stored: dict[str, Finding] | None = Non
             fmt, unit = SEMI_FORMATS[col]
             out[f"{name}.{col}"] = mean(vals[name][col], unit, fmt, f"{col}, {name}")
     aw = {name: vals[name]["seat a_w (m/s^2)"] for name in SEMI_SETUPS}
-    for name in SEMI_SETUPS[1:]:
-        out[f"{name}.change"] = change(aw[name], aw["passive"], f"seat a_w against passive, {name}")
-    out["survives"] = _share(aw["LMFC (semi-active)"], aw["LMFC (ideal)"], aw["passive"],
-                             "share of ideal LMFC's seat a_w gain over passive that LMFC on the "
-                             "semi-active damper keeps")  # fmt: skip
-    out["survives_saturated"] = _share(aw["LMFC (1050 N)"], aw["LMFC (ideal)"], aw["passive"],
-                                       "the same share for LMFC saturated at 1050 N")  # fmt: skip
+    for name, slug in zip(SEMI_SETUPS[1:], ("skyhook_semi", "lmfc_semi", "lmfc_ideal", "lmfc_1050")):
+        out[f"{slug}_change"] = change(aw[name], aw["passive"], f"seat a_w against passive, {name}")
+    out["lmfc_semi_vs_ideal"] = change(aw["LMFC (semi-active)"], aw["LMFC (ideal)"],
+                                       "seat a_w: LMFC on the semi-active damper against LMFC "
+                                       "on the ideal actuator")  # fmt: skip
+    m = cmp.metrics["LMFC (ideal)"]
+    out["ideal_tyre_pull"] = mean(ex.corner_mean(m, "liftoff_fraction"), "%", ".1f",
+                                  "share of time a wheel is in the air, LMFC (ideal)", scale=100.0)  # fmt: skip
     return out
 
 
