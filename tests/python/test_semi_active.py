@@ -190,3 +190,17 @@ def test_a_c_max_too_stiff_for_the_step_is_refused_by_name() -> None:
         damperx.simulate(CAR, Skyhook(), ROAD, speed=20.0, duration=0.1, dt=1e-3,
                          actuator=SemiActiveDamper(300.0, 400_000.0))  # fmt: skip
     assert e.value.parameter == "c_max"
+
+
+def test_a_replay_is_its_row_with_a_lagged_valve() -> None:
+    """Compared with: the batch's own row (the replay contract, here through the lagged
+    coefficient states and the clip statistics), and the lane width (lanes=1 against 8)."""
+    dev = SemiActiveDamper(300.0, 3000.0, response_time=0.015)
+    kw = dict(n_roads=3, seed=9, duration=0.5, actuator=dev)
+    b = damperx.batch(CAR, LMFC(), ROAD, **kw)
+    one = damperx.batch(CAR, LMFC(), ROAD, lanes=1, **kw)
+    cols = [c for c in b.metrics.columns if c not in ("comfort", "divergence")]
+    np.testing.assert_array_equal(b.metrics[cols].to_numpy(float), one.metrics[cols].to_numpy(float))
+    run = b.replay(1)
+    for c in ("seat_aw", "clip_fraction_fl", "damper_power_rr", "force_rms_fl"):
+        assert run.metrics[c] == b.metrics.loc[1, c]
