@@ -23,6 +23,9 @@
 //! force it can produce; its coefficient is a state in the lagged-force slots when it has a
 //! response time.
 //!
+//! Files: the user's linear laws padded to one shape are in `lti_lanes`, the damper curves'
+//! hinge form and the semi-active damper's range in `hardware`; this file is the loop itself.
+//!
 //! Anti-roll bars (linear: `-(K / w^2) (d_i - d_j)` on F_i, j the other corner of the axle,
 //! [`crate::vehicle`]) are evaluated only when some lane has one; a lane without adds an
 //! exact `- 0`. A tyre footprint needs nothing here: it is in the road the wheel is given
@@ -30,8 +33,7 @@
 
 use crate::actuator::Actuator;
 use crate::controller::lti::{Lti, Measurement, MAX_ORDER};
-use crate::controller::{Controller, LtiOutputs, ModeLaw};
-use crate::damper::MAX_KNEES;
+use crate::controller::{Controller, ModeLaw};
 use crate::lanes::Real;
 use crate::metrics::G;
 use crate::vehicle::{TyreModel, Vehicle, N_PLANT};
@@ -79,204 +81,11 @@ impl<T: Real> Inputs<T> {
     }
 }
 
-/// The user's linear laws of a lane group, padded to one shape: the union of the lanes'
-/// measurements (those without an acceleration first), the largest order, and zeros where a
-/// lane's law has no entry (a lane without an LTI law has all-zero matrices, so its `xc`
-/// stays exactly 0 and it gets no force from here). Matrices row-major, one value per lane.
-#[derive(Debug, Clone)]
-struct LtiLanes<T> {
-    order: usize,
-    /// The order rounded up to 4, 8, 16 or 24: the matrices are padded with zeros to it, so
-    /// the kernel's loops have a compile-time length and keep their accumulators in
-    /// registers (a zero entry times a zero padding state adds an exact 0).
-    stride: usize,
-    meas: Vec<Measurement>,
-    /// Measurements before this index are free of the forces; the rest are accelerations.
-    n_direct: usize,
-    a: Vec<T>,
-    b: Vec<T>,
-    /// Corner-force outputs (4 x order, 4 x n_direct), for lanes with `outputs = forces`.
-    c_force: Vec<T>,
-    d_force: Vec<T>,
-    /// Modal outputs (3 x order, 3 x n_direct), for lanes with `outputs = modes`.
-    c_mode: Vec<T>,
-    d_mode: Vec<T>,
-    has_force: bool,
-    has_mode: bool,
-}
+mod hardware;
+mod lti_lanes;
 
-/// Upper bound on the measurements a law can name (each at most once).
-const MAX_MEAS: usize = 39;
-
-impl<T: Real> LtiLanes<T> {
-    fn new(laws: &[Option<&Lti>]) -> Self {
-        let mut meas: Vec<Measurement> = Vec::new();
-        for l in laws.iter().flatten() {
-            for m in &l.measurements {
-                if !meas.contains(m) {
-                    meas.push(*m);
-                }
-            }
-        }
-        // Stable: the direct measurements keep their order, accelerations go last.
-        meas.sort_by_key(|m| m.is_acceleration());
-        let n_direct = meas.iter().filter(|m| !m.is_acceleration()).count();
-        let order = laws.iter().flatten().map(|l| l.order).max().unwrap_or(0);
-        let stride = match order {
-            0 => 0,
-            1..=4 => 4,
-            5..=8 => 8,
-            9..=16 => 16,
-            _ => N_CTRL,
-        };
-        let ny = meas.len();
-        // Column of lane l's own measurement k in the union, per lane.
-        let col = |l: &Lti, m: &Measurement| l.measurements.iter().position(|x| x == m);
-        let entry = |f: &dyn Fn(&Lti) -> f64| {
-            T::from_fn(|lane| laws.get(lane).copied().flatten().map_or(0.0, f))
-        };
-        // Column-major: the kernel adds one column at a time into independent accumulators.
-        let mut a = Vec::with_capacity(stride * stride);
-        for j in 0..stride {
-            for i in 0..stride {
-                a.push(entry(&|l| {
-                    if i < l.order && j < l.order {
-                        l.a[i * l.order + j]
-                    } else {
-                        0.0
-                    }
-                }));
-            }
-        }
-        let mut b = Vec::with_capacity(stride * ny);
-        for m in &meas {
-            for i in 0..stride {
-                b.push(entry(&|l| match col(l, m) {
-                    Some(k) if i < l.order => l.b[i * l.n_measurements() + k],
-                    _ => 0.0,
-                }));
-            }
-        }
-        let out = |kind: LtiOutputs, rows: usize| {
-            let mut c = Vec::with_capacity(rows * stride);
-            for j in 0..stride {
-                for r in 0..rows {
-                    c.push(entry(&|l| {
-                        if l.outputs == kind && j < l.order {
-                            l.c[r * l.order + j]
-                        } else {
-                            0.0
-                        }
-                    }));
-                }
-            }
-            let mut d = Vec::with_capacity(rows * n_direct);
-            for m in &meas[..n_direct] {
-                for r in 0..rows {
-                    d.push(entry(&|l| match col(l, m) {
-                        Some(k) if l.outputs == kind => l.d[r * l.n_measurements() + k],
-                        _ => 0.0,
-                    }));
-                }
-            }
-            (c, d)
-        };
-        let (c_force, d_force) = out(LtiOutputs::Forces, 4);
-        let (c_mode, d_mode) = out(LtiOutputs::Modes, 3);
-        LtiLanes {
-            order,
-            stride,
-            meas,
-            n_direct,
-            a,
-            b,
-            c_force,
-            d_force,
-            c_mode,
-            d_mode,
-            has_force: laws
-                .iter()
-                .flatten()
-                .any(|l| l.outputs == LtiOutputs::Forces),
-            has_mode: laws
-                .iter()
-                .flatten()
-                .any(|l| l.outputs == LtiOutputs::Modes),
-        }
-    }
-
-    /// `C xc + D y` for `R` outputs, from column-major `c` (R x order) and `d` (R x n_direct).
-    #[inline(always)]
-    fn output<const R: usize>(&self, c: &[T], d: &[T], xc: &[T], y: &[T]) -> [T; R] {
-        let mut acc = [T::splat(0.0); R];
-        for (cj, xj) in c.chunks_exact(R).zip(xc) {
-            for r in 0..R {
-                acc[r] = acc[r] + cj[r] * *xj;
-            }
-        }
-        for (dk, yk) in d.chunks_exact(R).zip(y) {
-            for r in 0..R {
-                acc[r] = acc[r] + dk[r] * *yk;
-            }
-        }
-        acc
-    }
-
-    /// `dxc = A xc + B y` (the direct measurements) for a padded order `N`, into `dx`.
-    #[inline(always)]
-    fn states<const N: usize>(&self, xc: &[T; N], y: &[T], dx: &mut [T; N_STATE]) {
-        if N == 0 {
-            return; // a static gain: no states (and no zero-length chunks)
-        }
-        let mut acc = [T::splat(0.0); N];
-        for (aj, xj) in self.a.chunks_exact(N).zip(xc) {
-            for i in 0..N {
-                acc[i] = acc[i] + aj[i] * *xj;
-            }
-        }
-        for (bk, yk) in self.b.chunks_exact(N).zip(y) {
-            for i in 0..N {
-                acc[i] = acc[i] + bk[i] * *yk;
-            }
-        }
-        dx[CTRL..CTRL + self.order].copy_from_slice(&acc[..self.order]);
-    }
-
-    /// The law's outputs and state derivative for a padded order `N`.
-    #[inline(always)]
-    fn eval<const N: usize>(
-        &self,
-        x: &[T; N_STATE],
-        y: &[T],
-        dx: &mut [T; N_STATE],
-        modes: &mut [T; 3],
-        forces: &mut [T; 4],
-    ) {
-        // States past the law's order are never integrated: exactly 0.
-        let xc: [T; N] = std::array::from_fn(|i| x[CTRL + i]);
-        if self.has_mode {
-            *modes = self.output::<3>(&self.c_mode, &self.d_mode, &xc, y);
-        }
-        if self.has_force {
-            *forces = self.output::<4>(&self.c_force, &self.d_force, &xc, y);
-        }
-        self.states::<N>(&xc, y, dx);
-    }
-
-    /// `out += M v` for column-major `m` (out.len() rows, one column per entry of `v`).
-    #[inline(always)]
-    fn add_columns(out: &mut [T], m: &[T], v: &[T]) {
-        let n = out.len();
-        if n == 0 {
-            return;
-        }
-        for (mj, vj) in m.chunks_exact(n).zip(v) {
-            for (o, a) in out.iter_mut().zip(mj) {
-                *o = *o + *a * *vj;
-            }
-        }
-    }
-}
+use hardware::{CurveLanes, SemiLanes};
+use lti_lanes::{LtiLanes, MAX_MEAS};
 
 /// The forces at the four corners at one instant, N: what the actuator or semi-active damper
 /// delivers (`realised`, in the force statistics) and what the controller asked for (`demand`,
@@ -295,87 +104,6 @@ impl<T: Real> CornerForces<T> {
             demand: [z; 4],
         }
     }
-}
-
-/// One knee of every corner's damper curve, per lane: `D max(v - b, 0)` above zero, or
-/// `D min(v - b, 0)` below (a lane or corner with fewer knees pads with `D = 0`, `b = 0`,
-/// adding an exact 0).
-#[derive(Debug, Clone)]
-struct Knee<T> {
-    at: [T; 4],
-    change: [T; 4],
-}
-
-/// The damper curves of a lane group in hinge form ([`crate::damper`]).
-#[derive(Debug, Clone)]
-struct CurveLanes<T> {
-    rebound: [T; 4],
-    compression: [T; 4],
-    above: Vec<Knee<T>>,
-    below: Vec<Knee<T>>,
-}
-
-impl<T: Real> CurveLanes<T> {
-    fn new(cars: &[&Vehicle]) -> Self {
-        let hinges: Vec<[crate::damper::Hinges; 4]> = cars
-            .iter()
-            .map(|v| {
-                let [f, r] = v.damper_curves().map(|d| d.hinges());
-                [f.clone(), f, r.clone(), r]
-            })
-            .collect();
-        let corner = |g: &dyn Fn(&crate::damper::Hinges) -> f64| -> [T; 4] {
-            std::array::from_fn(|i| T::from_fn(|l| g(&hinges[l][i])))
-        };
-        let knees = |side: &dyn Fn(&crate::damper::Hinges) -> &Vec<(f64, f64)>| {
-            let n = hinges
-                .iter()
-                .flat_map(|h| h.iter().map(|c| side(c).len()))
-                .max()
-                .unwrap_or(0);
-            debug_assert!(n <= MAX_KNEES);
-            (0..n)
-                .map(|k| {
-                    let part =
-                        |j: usize| corner(&|h| side(h).get(k).map_or(0.0, |p| [p.0, p.1][j]));
-                    Knee {
-                        at: part(0),
-                        change: part(1),
-                    }
-                })
-                .collect::<Vec<_>>()
-        };
-        CurveLanes {
-            rebound: corner(&|h| h.rebound),
-            compression: corner(&|h| h.compression),
-            above: knees(&|h| &h.above),
-            below: knees(&|h| &h.below),
-        }
-    }
-
-    /// `F(v)` of corner `i`'s curve, N.
-    #[inline(always)]
-    fn force(&self, i: usize, v: T) -> T {
-        let zero = T::splat(0.0);
-        let mut f = self.rebound[i] * v.max(zero) + self.compression[i] * v.min(zero);
-        for k in &self.above {
-            f = f + k.change[i] * (v - k.at[i]).max(zero);
-        }
-        for k in &self.below {
-            f = f + k.change[i] * (v - k.at[i]).min(zero);
-        }
-        f
-    }
-}
-
-/// A semi-active damper's range and lag ([`crate::actuator::SemiActive`]), per lane.
-#[derive(Debug, Clone)]
-struct SemiLanes<T> {
-    c_min: T,
-    c_max: T,
-    /// `1 / response_time`, 1/s (unused without a lag).
-    inv_tau: T,
-    lag: bool,
 }
 
 /// Every coefficient of the closed loop, one value per lane, so lanes may differ in vehicle
