@@ -306,8 +306,14 @@ def sweep(
         except KeyboardInterrupt:
             if st is None:
                 raise SweepInterrupted(None, 0, n_chunks, done, int(run_slots.size)) from None
-            raise SweepInterrupted(st.path, n_stored_files + written, n_chunks,
-                                   int(run_slots.size - todo.size + done),
+            # What the store holds now, read back: the interrupt may land after a chunk's
+            # file is in place but before this loop counted it.
+            try:
+                now, files = st.stored_slots()
+                stored_runs = int(np.intersect1d(now, run_slots).size)
+            except Exception:  # noqa: BLE001 - the counts kept here, if the store does not read back
+                files, stored_runs = n_stored_files + written, int(run_slots.size - todo.size + done)
+            raise SweepInterrupted(st.path, files, n_chunks, stored_runs,
                                    int(run_slots.size)) from None  # fmt: skip
         finally:
             bar.close()
