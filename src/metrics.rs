@@ -467,11 +467,10 @@ impl<T: Real> Observer<T> for LaneMetrics<T> {
                 self.damper_power_sum[c] = self.damper_power_sum[c] + passive[c] * vel[c];
             }
         }
-        if let Some((c_min, c_max)) = p.semi_active_range() {
+        if p.has_semi_active() {
             for c in 0..4 {
-                let (soft, hard) = (zero - c_min * vel[c], zero - c_max * vel[c]);
                 let u = s.demand[c];
-                let nearest = u.max(soft.min(hard)).min(soft.max(hard));
+                let nearest = p.semi_active_nearest(u, vel[c]).unwrap_or(u);
                 let off = (u - nearest).abs().gt_select(zero, one, zero);
                 self.clip_count[c] = self.clip_count[c] + off;
                 self.damper_power_sum[c] = self.damper_power_sum[c] - forces[c] * vel[c];

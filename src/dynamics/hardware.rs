@@ -85,3 +85,14 @@ pub(super) struct SemiLanes<T> {
     pub(super) inv_tau: T,
     pub(super) lag: bool,
 }
+
+impl<T: Real> SemiLanes<T> {
+    /// The achievable force nearest the demand `u` at extension rate `v`, N: `u` clipped to
+    /// the band between `-c_min v` and `-c_max v`.
+    #[inline(always)]
+    pub(super) fn nearest(&self, u: T, v: T) -> T {
+        let zero = T::splat(0.0);
+        let (soft, hard) = (zero - self.c_min * v, zero - self.c_max * v);
+        u.max(soft.min(hard)).min(soft.max(hard))
+    }
+}

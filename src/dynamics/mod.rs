@@ -332,9 +332,11 @@ impl<T: Real> Coeffs<T> {
         self.semi.is_some()
     }
 
-    /// The semi-active damper's `(c_min, c_max)`, N s/m, if the corners carry one.
-    pub fn semi_active_range(&self) -> Option<(T, T)> {
-        self.semi.as_ref().map(|s| (s.c_min, s.c_max))
+    /// The force the semi-active damper would deliver for demand `u` at extension rate `v`
+    /// without a lag (the demand clipped to what it can produce), N; `None` without one.
+    #[inline(always)]
+    pub fn semi_active_nearest(&self, u: T, v: T) -> Option<T> {
+        self.semi.as_ref().map(|s| s.nearest(u, v))
     }
 
     /// Whether some lane has a passive damper (a curve or a rate).
@@ -354,12 +356,18 @@ impl<T: Real> Coeffs<T> {
     pub fn damper_force(&self, v: &[T; 4]) -> [T; 4] {
         let mut f = [T::splat(0.0); 4];
         for i in 0..4 {
-            f[i] = match &self.curves {
-                Some(cv) => cv.force(i, v[i]),
-                None => self.c[i] * v[i],
-            };
+            f[i] = self.damper_force_at(i, v[i]);
         }
         f
+    }
+
+    /// [`Coeffs::damper_force`] of corner `i` alone.
+    #[inline(always)]
+    fn damper_force_at(&self, i: usize, v: T) -> T {
+        match &self.curves {
+            Some(cv) => cv.force(i, v),
+            None => self.c[i] * v,
+        }
     }
 
     /// Whether the integrator advances the lagged-force slots (a lagged actuator, or a
@@ -620,8 +628,7 @@ impl<T: Real> Coeffs<T> {
                     zero - c * rate
                 } else {
                     dx[ACT + i] = zero;
-                    let (soft, hard) = (zero - sa.c_min * rate, zero - sa.c_max * rate);
-                    cmd.max(soft.min(hard)).min(soft.max(hard))
+                    sa.nearest(cmd, rate)
                 }
             } else {
                 let out = if !PLAIN && self.has_lag {
@@ -641,11 +648,7 @@ impl<T: Real> Coeffs<T> {
             let travel = zb - zu;
             let mut force = f.realised[i] - self.k[i] * travel;
             if self.has_dampers {
-                force = force
-                    - match &self.curves {
-                        Some(cv) => cv.force(i, rate),
-                        None => self.c[i] * rate,
-                    };
+                force = force - self.damper_force_at(i, rate);
             }
             if self.has_roll_bars {
                 force = force + bar[i];
