@@ -66,7 +66,7 @@ fn march<T: Real>(roads: &[TwoTrackProfile], metrics: bool) {
     if metrics {
         let loads = vec![car.static_wheel_load(G); T::LANES];
         let s = MetricSettings::new(DEFAULT_SEAT.0, DEFAULT_SEAT.1, 0, DT).unwrap();
-        let mut m = LaneMetrics::<T>::new(s, &loads).unwrap();
+        let mut m = LaneMetrics::<T>::new(s, &loads, &[]).unwrap();
         black_box(run.run(&mut m, None).unwrap());
         black_box(m.finish());
     } else {

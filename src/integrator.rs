@@ -7,7 +7,8 @@ use crate::actuator::NoiseProcess;
 use crate::controller::Reference;
 use crate::dynamics::{Coeffs, CornerForces, Inputs, ACT, CTRL, N_BOUNDED, N_CTRL, N_STATE};
 use crate::lanes::Real;
-use crate::road::{corner_input, LaneGrid, Road};
+use crate::metrics::LaneMetrics;
+use crate::road::{corner_input, LaneGrid, LaneRoad, Road};
 use crate::vehicle::N_PLANT;
 use crate::vehicle::STATE_NAMES;
 
@@ -439,7 +440,6 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
             } else {
                 match n_ctrl {
                     0 => step!(0),
-                    4 => step!(4),
                     8 => step!(8),
                     16 => step!(16),
                     _ => step!(N_CTRL),
@@ -489,6 +489,55 @@ impl<T: Real, R: Road + ?Sized> LaneRun<'_, T, R> {
             }
         }
         Ok(diverged)
+    }
+}
+
+/// What a march feeds its samples to: a lane group's streamed metrics when it has them
+/// (inlined into the march), and one more observer (recorded quantities, a run's traces,
+/// nothing) by one dynamic call per sample, which costs under 1 % of a step and only reads it.
+struct Observed<'a, T: Real> {
+    metrics: Option<&'a mut LaneMetrics<T>>,
+    extra: &'a mut dyn Observer<T>,
+}
+
+impl<T: Real> Observer<T> for Observed<'_, T> {
+    #[inline(always)]
+    fn observe(&mut self, s: &Sample<'_, T>) {
+        if let Some(m) = self.metrics.as_deref_mut() {
+            m.observe(s);
+        }
+        self.extra.observe(s);
+    }
+}
+
+/// [`LaneRun::march_observed`]'s march as a [`crate::simd::Task`], so that it runs on the lane
+/// type's instruction set.
+struct MarchTask<'a, 'r, T: Real>(
+    &'a LaneRun<'r, T, LaneRoad<'r>>,
+    Observed<'a, T>,
+    Option<&'a AtomicBool>,
+);
+
+impl<T: Real> crate::simd::Task for MarchTask<'_, '_, T> {
+    type Output = Result<Vec<Option<Divergence>>, crate::Error>;
+    #[inline(always)]
+    fn run(mut self) -> Self::Output {
+        self.0.run(&mut self.1, self.2)
+    }
+}
+
+impl<'r, T: Real> LaneRun<'r, T, LaneRoad<'r>> {
+    /// [`LaneRun::run`] observed by `metrics` (if any) and `extra`, on `T`'s instruction set:
+    /// the march every batch lane group, replay and `simulate` of lane type `T` runs, compiled
+    /// once per lane type (never inlined: each inlined copy was a full kernel to compile).
+    #[inline(never)]
+    pub(crate) fn march_observed(
+        &self,
+        metrics: Option<&mut LaneMetrics<T>>,
+        extra: &mut dyn Observer<T>,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<Vec<Option<Divergence>>, crate::Error> {
+        T::enter(MarchTask(self, Observed { metrics, extra }, cancel))
     }
 }
 

@@ -32,6 +32,13 @@ pub trait Real:
         Self::from_fn(|i| s[i])
     }
     fn lane(&self, i: usize) -> f64;
+    /// Every lane into `out[..LANES]`, lane i at `out[i]` (one store where the type has it).
+    #[inline(always)]
+    fn store(&self, out: &mut [f64]) {
+        for (i, o) in out[..Self::LANES].iter_mut().enumerate() {
+            *o = self.lane(i);
+        }
+    }
     /// |x| per lane.
     fn abs(self) -> Self;
     /// Per-lane maximum; a NaN in `self` is kept (so a diverged lane stays visibly NaN).

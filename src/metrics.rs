@@ -2,8 +2,9 @@
 //! lane of roads at once (`T: Real`), so they vectorise with the dynamics.
 //!
 //! Every statistic covers the samples from the end of the warm-up (`warmup_steps`) to the end
-//! of the run; the ISO 2631 weighting filters run from t = 0 so their start-up transient has
-//! passed by then.
+//! of the run; the ISO 2631 weighting filters run from t = 0, from rest (their start-up
+//! transient passes in the warm-up) or, for a run that starts stationary, from their own
+//! stationary state under the same road lines ([`FilterStart`]), so that no warm-up is needed.
 //!
 //! Physical-limit columns (after the saturation ones, so earlier indices never move):
 //! `liftoff_fraction_*` is the share of measured samples in which a corner's total tyre force
@@ -21,8 +22,8 @@
 //! `saturation_fraction_*`).
 
 use crate::comfort::{
-    ComfortMetrics, LaneFilter, LaneVibrationStats, Weighting, WeightingFilter, COMFORT_BAND_EDGES,
-    K_PITCH, K_ROLL,
+    ComfortMetrics, LaneFilter, LaneVibrationStats, LineSignals, Weighting, WeightingFilter,
+    COMFORT_BAND_EDGES, K_PITCH, K_ROLL,
 };
 use crate::error::{check_finite, Result};
 use crate::integrator::{Observer, Sample};
@@ -54,6 +55,91 @@ pub struct MetricSettings {
     pub warmup_steps: usize,
     /// Sample interval, s.
     pub dt: f64,
+}
+
+/// Where the comfort filters start: each filter's `(s1, s2)` per section at sample 0. The
+/// seat's filters take `heave - seat_x pitch + seat_y roll`; being linear, their states are
+/// kept per body acceleration (driving the filter alone) and combined for any seat.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FilterStart {
+    /// `Wk` under the heave, the pitch and the roll acceleration alone.
+    pub wk: [Vec<[f64; 2]>; 3],
+    /// `Wf` likewise.
+    pub wf: [Vec<[f64; 2]>; 3],
+    /// `We` on the pitch and on the roll acceleration.
+    pub we_pitch: Vec<[f64; 2]>,
+    pub we_roll: Vec<[f64; 2]>,
+}
+
+impl FilterStart {
+    /// The comfort filters' stationary states when the body accelerations at the CG are the
+    /// lines `body` (signals heave m/s^2, pitch and roll rad/s^2, sampled every `dt` s).
+    pub fn stationary(body: &LineSignals, dt: f64) -> Result<Self> {
+        let design = |w| WeightingFilter::new(w, dt);
+        let (wk, we, wf) = (
+            design(Weighting::Wk)?,
+            design(Weighting::We)?,
+            design(Weighting::Wf)?,
+        );
+        let three = |f: &WeightingFilter| -> [Vec<[f64; 2]>; 3] {
+            let mut v = f.stationary_states(body, &[0, 1, 2]).into_iter();
+            [0, 1, 2].map(|_| v.next().expect("three signals"))
+        };
+        let [we_pitch, we_roll]: [Vec<[f64; 2]>; 2] = we
+            .stationary_states(body, &[1, 2])
+            .try_into()
+            .expect("two signals");
+        Ok(FilterStart {
+            wk: three(&wk),
+            wf: three(&wf),
+            we_pitch,
+            we_roll,
+        })
+    }
+
+    /// Values in [`Self::to_flat`]'s order.
+    pub const FLAT_LEN: usize = 2 * (3 * 4 + 3 * 4 + 3 + 3);
+
+    /// Every state in one list: `wk` (heave, pitch, roll; section by section, s1 then s2),
+    /// `wf` likewise, `we_pitch`, `we_roll`.
+    pub fn to_flat(&self) -> Vec<f64> {
+        let parts = self.wk.iter().chain(&self.wf);
+        let parts = parts.chain([&self.we_pitch, &self.we_roll]);
+        parts.flat_map(|p| p.iter().flatten().copied()).collect()
+    }
+
+    /// The inverse of [`Self::to_flat`]; an error naming `filter_start` unless `v` has
+    /// [`Self::FLAT_LEN`] finite values.
+    pub fn from_flat(v: &[f64]) -> Result<Self> {
+        if v.len() != Self::FLAT_LEN || v.iter().any(|x| !x.is_finite()) {
+            return Err(crate::error::Error::invalid(
+                "filter_start",
+                format!("{} values", v.len()),
+                format!("{} finite values (FilterStart::to_flat)", Self::FLAT_LEN),
+            ));
+        }
+        let mut it = v.chunks_exact(2).map(|c| [c[0], c[1]]);
+        let mut take = |n: usize| -> Vec<[f64; 2]> { it.by_ref().take(n).collect() };
+        let wk = [take(4), take(4), take(4)];
+        let wf = [take(4), take(4), take(4)];
+        Ok(FilterStart {
+            wk,
+            wf,
+            we_pitch: take(3),
+            we_roll: take(3),
+        })
+    }
+
+    /// A seat filter's states (`which`: [`Self::wk`] or [`Self::wf`]) for the seat at
+    /// (`seat_x`, `seat_y`) m.
+    fn seat(which: &[Vec<[f64; 2]>; 3], seat_x: f64, seat_y: f64) -> Vec<[f64; 2]> {
+        let [h, p, r] = which;
+        h.iter()
+            .zip(p)
+            .zip(r)
+            .map(|((h, p), r)| [0, 1].map(|j| h[j] - seat_x * p[j] + seat_y * r[j]))
+            .collect()
+    }
 }
 
 /// The driver's seat of a left-hand-drive saloon: 0.2 m ahead of the CG, 0.37 m to the left.
@@ -251,8 +337,13 @@ pub struct LaneMetrics<T: Real> {
 }
 
 impl<T: Real> LaneMetrics<T> {
-    /// `static_load[l]` is lane l's static wheel load per corner, N.
-    pub fn new(settings: MetricSettings, static_load: &[[f64; 4]]) -> Result<Self> {
+    /// `static_load[l]` is lane l's static wheel load per corner, N; lane l's comfort filters
+    /// start in `start[l]` (at rest for `None` or a lane past its end).
+    pub fn new(
+        settings: MetricSettings,
+        static_load: &[[f64; 4]],
+        start: &[Option<&FilterStart>],
+    ) -> Result<Self> {
         let dt = settings.dt;
         let design = |w| WeightingFilter::new(w, dt);
         let (wk, we, wf) = (
@@ -260,11 +351,32 @@ impl<T: Real> LaneMetrics<T> {
             design(Weighting::We)?,
             design(Weighting::Wf)?,
         );
-        let lane4 = |f: &WeightingFilter| {
-            LaneFilter::<T, 4>::from_filter(f).expect("Wk and Wf have four sections")
+        let rest: Vec<[f64; 2]> = vec![[0.0; 2]; 4];
+        let (sx, sy) = (settings.seat_x, settings.seat_y);
+        let lane_start = |l: usize| start.get(l).copied().flatten();
+        let seat_states = |pick: fn(&FilterStart) -> &[Vec<[f64; 2]>; 3]| -> Vec<Vec<[f64; 2]>> {
+            (0..T::LANES)
+                .map(|l| lane_start(l).map_or(rest.clone(), |f| FilterStart::seat(pick(f), sx, sy)))
+                .collect()
         };
-        let lane3 = |f: &WeightingFilter| {
-            LaneFilter::<T, 3>::from_filter(f).expect("We has three sections")
+        let (seat_wk, seat_wf) = (seat_states(|f| &f.wk), seat_states(|f| &f.wf));
+        let states = |pick: fn(&FilterStart) -> &Vec<[f64; 2]>| -> Vec<&[[f64; 2]]> {
+            (0..T::LANES)
+                .map(|l| lane_start(l).map_or(&rest[..], |f| &pick(f)[..]))
+                .collect()
+        };
+        fn slices(v: &[Vec<[f64; 2]>]) -> Vec<&[[f64; 2]]> {
+            v.iter().map(|s| &s[..]).collect()
+        }
+        let lane4 = |f: &WeightingFilter, s: Vec<&[[f64; 2]]>| {
+            LaneFilter::<T, 4>::from_filter(f)
+                .expect("Wk and Wf have four sections")
+                .with_states(&s)
+        };
+        let lane3 = |f: &WeightingFilter, s: Vec<&[[f64; 2]]>| {
+            LaneFilter::<T, 3>::from_filter(f)
+                .expect("We has three sections")
+                .with_states(&s)
         };
         let z = T::splat(0.0);
         Ok(LaneMetrics {
@@ -282,10 +394,10 @@ impl<T: Real> LaneMetrics<T> {
             power_peak: [z; 4],
             total_power_sum: z,
             total_power_peak: z,
-            wk: lane4(&wk),
-            we_pitch: lane3(&we),
-            we_roll: lane3(&we),
-            wf: lane4(&wf),
+            wk: lane4(&wk, slices(&seat_wk)),
+            we_pitch: lane3(&we, states(|f| &f.we_pitch)),
+            we_roll: lane3(&we, states(|f| &f.we_roll)),
+            wf: lane4(&wf, slices(&seat_wf)),
             pitch_w_sq: z,
             roll_w_sq: z,
             wf_sq: z,
@@ -515,16 +627,18 @@ pub const COMFORT_COLUMNS: [&str; 10] = [
 /// The comfort columns of a metrics row computed from recorded body accelerations at the CG
 /// (`body_accel[k] = [heave m/s^2, pitch rad/s^2, roll rad/s^2]` at sample `k`, samples `dt`
 /// apart from t = 0), through the same [`LaneMetrics`] code the simulation streams: the filters
-/// start at sample 0 and the statistics at `settings.warmup_steps`. Fed the `body_accel` trace
-/// of a run, the result is bit-identical to that run's streamed comfort columns.
+/// start at sample 0 (in `start`, or at rest) and the statistics at `settings.warmup_steps`.
+/// Fed the `body_accel` trace and the `filter_start` of a run, the result is bit-identical to
+/// that run's streamed comfort columns.
 ///
 /// Errors: `dt` invalid or too coarse for the weightings (named `dt` or `fs`).
 pub fn comfort_of_accels(
     body_accel: &[[f64; 3]],
     settings: MetricSettings,
+    start: Option<&FilterStart>,
 ) -> Result<Vec<(&'static str, f64)>> {
     // The static loads only scale the tyre-load ratios, which are not returned.
-    let mut m = LaneMetrics::<f64>::new(settings, &[[1.0; 4]])?;
+    let mut m = LaneMetrics::<f64>::new(settings, &[[1.0; 4]], &[start])?;
     for (k, a) in body_accel.iter().enumerate() {
         m.comfort_sample(k, a[0], a[1], a[2]);
     }

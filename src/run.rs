@@ -7,7 +7,7 @@ use crate::error::{check_positive, Error, Result};
 use crate::integrator::{LaneRun, NoiseSpec, Observer, Sample};
 use crate::lanes::Real;
 use crate::linear::{check_bump_stop_step, check_step, static_rest};
-use crate::road::{check_resolved, AnyRoad, Road, SeenRoad};
+use crate::road::{check_resolved, AnyRoad, LaneRoad, Road, SeenRoad};
 use crate::stationary::StationaryResponse;
 use crate::vehicle::{Vehicle, N_PLANT};
 
@@ -116,6 +116,10 @@ pub struct Traces {
     pub controller_order: usize,
     /// (n+1, controller_order) the LTI controller's states, in its own units.
     pub controller_states: Vec<f64>,
+    /// Where a batch road's comfort filters started (`None`: at rest), so that its
+    /// `body_accel` gives its streamed comfort columns again
+    /// ([`crate::metrics::comfort_of_accels`]).
+    pub filter_start: Option<crate::metrics::FilterStart>,
 }
 
 impl Traces {
@@ -287,9 +291,11 @@ pub fn simulate_from(
     let mut coeffs = Coeffs::<f64>::from_lanes(|_| (vehicle, controller));
     coeffs.set_actuators(|_| hardware.actuator);
     coeffs.set_inputs(reference.is_some(), hardware.noise.is_active());
+    // A lane of one road through the batches' march (one compiled copy for both).
+    let lane_road = LaneRoad::Fixed(&seen);
     let lane = LaneRun {
         coeffs,
-        roads: &[&seen],
+        roads: &[&lane_road],
         grid: None,
         speed: &[timing.speed],
         wheelbase: &[vehicle.wheelbase()],
@@ -303,7 +309,7 @@ pub fn simulate_from(
             streams: vec![(hardware.noise_seed, 0)],
         }),
     };
-    let diverged = lane.run(&mut traces, None)?;
+    let diverged = lane.march_observed(None, &mut traces, None)?;
     if let Some(Some(d)) = diverged.into_iter().next() {
         return Err(Error::Diverged {
             t: d.t,

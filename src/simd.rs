@@ -3,15 +3,18 @@
 //!
 //! Three paths, chosen once per process by [`chosen`] (the widest the CPU has, or the one the
 //! environment variable `DAMPERX_SIMD=sse2|avx2|avx512` forces):
-//! - `sse2`: the x86-64 baseline; lanes are `wide`'s `f64x2` compiled for SSE2 (two doubles
-//!   per register). On other architectures this is `wide`'s portable code.
+//! - `sse2`: the x86-64 baseline; the ensemble kernel runs one road at a time (plain `f64`),
+//!   the kernel every path has for a single road. Its smaller loops (the stationary start's
+//!   sums) run on `wide`'s `f64x2`. On other architectures this is `wide`'s portable code,
+//!   with lanes of 4 (`f64x4`) for the kernel.
 //! - `avx2`: lanes of 4 are a [`Pack`] of one 256-bit AVX register, the kernel compiled with
 //!   `avx,avx2` enabled inside [`Real::enter`].
 //! - `avx512`: lanes of 8 are one 512-bit AVX-512F register (lanes of 4 as on `avx2`).
 //!
-//! Each path has one vector type of one register: a batch asking for more lanes than the path
-//! has runs on the path's widest (`lanes = 8` is four lanes on `avx2`, two on `sse2`). Lanes of
-//! 1 (plain `f64`) are the same code on every path.
+//! Each path has one kernel, of one register's width: a batch asking for more lanes than the
+//! path has runs on the path's widest (`lanes = 8` is four lanes on `avx2`, one on `sse2`), and
+//! one asking for 2 runs one road at a time. Lanes of 1 (plain `f64`) are the same code on
+//! every path: every kernel is one more full copy to compile (`BENCHMARKS.md`).
 //!
 //! Bit-identity across paths: every lane operation is the same correctly rounded IEEE
 //! operation (add, sub, mul; sign flips and |x| as bit masks; selects by ordered compares), and
@@ -26,6 +29,7 @@ use std::cell::Cell;
 use std::sync::OnceLock;
 
 use crate::error::{Error, Result};
+use crate::lanes::Real;
 
 /// Name of the environment variable that forces a path.
 pub const SIMD_ENV: &str = "DAMPERX_SIMD";
@@ -92,11 +96,11 @@ impl Simd {
         Simd::ALL.into_iter().filter(|s| s.supported()).collect()
     }
 
-    /// Roads per SIMD vector on this path: its one vector type's width (a batch asking for
-    /// more lanes runs groups of this many).
+    /// Roads per SIMD vector on this path: its one kernel's width (a batch asking for more
+    /// lanes runs groups of this many).
     pub fn default_lanes(self) -> usize {
         match self {
-            Simd::Sse2 => 2,
+            Simd::Sse2 => 1,
             Simd::Avx2 => 4,
             Simd::Avx512 => 8,
         }
@@ -189,6 +193,39 @@ pub fn run_on<K: Task>(s: Simd, task: K) -> K::Output {
         #[cfg(target_arch = "x86_64")]
         Simd::Avx2 if s.supported() => unsafe { x86::in_avx2(task) },
         _ => task.run(),
+    }
+}
+
+/// Work written once over lane types: [`on_lanes`] runs it on the path's one vector type,
+/// compiled for the path's instruction set.
+pub trait LaneTask {
+    type Output;
+    /// The work on lanes `T`; its impl should be `#[inline(always)]` so that it lands inside
+    /// the function compiled for the instruction set.
+    fn run<T: Real>(self) -> Self::Output;
+}
+
+/// [`LaneTask`] as the [`Task`] of one lane type.
+struct OnLanes<T, K>(K, std::marker::PhantomData<T>);
+
+impl<T: Real, K: LaneTask> Task for OnLanes<T, K> {
+    type Output = K::Output;
+    #[inline(always)]
+    fn run(self) -> K::Output {
+        self.0.run::<T>()
+    }
+}
+
+/// Runs `task` on path `s`'s vector type (`f64x2` on SSE2, four lanes of AVX2, eight of
+/// AVX-512) where that path is supported, else on the SSE2 baseline.
+pub fn on_lanes<K: LaneTask>(s: Simd, task: K) -> K::Output {
+    use std::marker::PhantomData as P;
+    match s {
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx512 if s.supported() => Avx512x8::enter(OnLanes::<Avx512x8, K>(task, P)),
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2 if s.supported() => Avx2x4::enter(OnLanes::<Avx2x4, K>(task, P)),
+        _ => crate::lanes::f64x2::enter(OnLanes::<crate::lanes::f64x2, K>(task, P)),
     }
 }
 
@@ -492,6 +529,10 @@ mod x86 {
         fn lane(&self, i: usize) -> f64 {
             assert!(i < Self::LANES);
             self.to_array()[i]
+        }
+        #[inline(always)]
+        fn store(&self, out: &mut [f64]) {
+            out[..Self::LANES].copy_from_slice(&self.to_array()[..Self::LANES]);
         }
         #[inline(always)]
         fn abs(self) -> Self {

@@ -7,7 +7,7 @@ error is raised as a ``damperx.errors`` exception. ``python -m mypy.stubtest dam
 checks these stubs against the module.
 """
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Literal, TypedDict, final
 
 import numpy as np
@@ -25,6 +25,7 @@ __all__ = [
     "comfort_labels", "metric_units", "comfort_reaction", "weighting_response",
     "weighting_apply", "weighting_metrics", "comfort_of_accels", "build_info",
     "__version__", "STATE_NAMES", "STATE_UNITS", "CORNERS", "INPUT_NAMES", "DEFAULT_SEAT",
+    "DEFAULT_WARMUP",
     "RECORDABLE", "WEIGHTINGS", "K_PITCH", "K_ROLL", "COMFORT_BAND_EDGES", "DEFAULT_ROAD_LENGTH", "GRID_PER_WAVELENGTH",
     "NONSTATIONARY_SHARE", "MIN_STEPS_PER_PERIOD", "DEFAULT_NOISE_BANDWIDTH",
     "STABILITY_TOLERANCE", "TYRE_MODELS", "DEFAULT_BUMP_STOP_STIFFNESS", "ISO8608_CLASSES",
@@ -37,6 +38,7 @@ STATE_UNITS: list[str]
 CORNERS: list[str]
 INPUT_NAMES: list[str]
 DEFAULT_SEAT: tuple[float, float]
+DEFAULT_WARMUP: float
 RECORDABLE: list[tuple[str, int]]
 WEIGHTINGS: list[str]
 K_PITCH: float
@@ -192,7 +194,7 @@ class _BatchRequired(TypedDict):
     first_road: int
     duration: float
     dt: float
-    warmup: float
+    warmup: float | None
     start: str
     seat: tuple[float, float]
     record: list[str]
@@ -214,6 +216,7 @@ class NonStationary(TypedDict):
 
 class _BatchNotesRequired(TypedDict):
     start: str
+    warmup: float
     nonstationary: NonStationary | None
     distance: float
 
@@ -309,7 +312,11 @@ def weighting_response(name: str, f: F64) -> tuple[list[float], list[float]]: ..
 def weighting_apply(signal: F64, fs: float, name: str) -> F64: ...
 def weighting_metrics(signal: F64, fs: float, name: str) -> dict[str, float]: ...
 def comfort_of_accels(
-    body_accel: F64, dt: float, seat: tuple[float, float], warmup: float
+    body_accel: F64,
+    dt: float,
+    seat: tuple[float, float],
+    warmup: float,
+    filter_start: Sequence[float] | None = None,
 ) -> dict[str, float]: ...
 
 class BuildInfo(TypedDict):

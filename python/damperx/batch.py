@@ -157,7 +157,10 @@ class Batch:
             data = _native.replay(self._spec, road - first)
         metrics = data.pop("metrics")
         diverged = data.pop("diverged")
-        run = Run(data, dict(self.meta, road=road, road_index=road))
+        meta = dict(self.meta, road=road, road_index=road)
+        if "filter_start" in data:  # its comfort filters' stationary start (Run.comfort)
+            meta["filter_start"] = tuple(data.pop("filter_start"))
+        run = Run(data, meta)
         run.metrics = dict(zip(self.metrics.columns[: len(metrics)], metrics))
         run.diverged = divergence_text(diverged)
         return run
@@ -247,14 +250,20 @@ def batch(
         Quantities to keep per road (see ``RECORDABLE``), every ``decimate``-th sample;
         nothing is kept by default, so memory holds the metrics alone.
     warmup : float, optional
-        Simulated time before the statistics start, s: 1.0 for random roads (the ISO 2631
-        weighting filters, which start from rest, settle in it; started from rest the road
-        also fades in over its first half), 0 for fixed roads.
+        Simulated time before the statistics start, s. By default none where every run starts
+        in its exact stationary state: a stationary start (the car, and the ISO 2631 weighting
+        filters with it, from the same road lines) of a linear loop without sensor noise, and
+        fixed roads. Elsewhere on a random road 1.0, for the start-up transient of a run from
+        rest (whose road also fades in over its first half) or of a non-linear car started
+        from its linear part's state. The default is the batch's, so its rows share one
+        window: a sweep mixing in one run that is not exactly stationary gives 1 s to all
+        (give ``warmup`` to compare such a sweep with separate batches). ``meta["warmup"]``
+        says which.
     seat : (float, float)
         Seat position ahead of and to the left of the CG, m, for the ISO 2631 comfort metrics.
     lanes : int
         Most roads per SIMD vector: 1, 2, 4 or 8, capped at the active path's width
-        (``damperx.build_info()["lanes"]``: 8 on AVX-512, 4 on AVX2, 2 on SSE2). Results do
+        (``damperx.build_info()["lanes"]``: 8 on AVX-512, 4 on AVX2, 1 on the SSE2 baseline). Results do
         not depend on it.
     first_road : int
         Number of the first road in the seeded sequence.
@@ -331,6 +340,20 @@ class _Named:
 
     def __getitem__(self, i: Any) -> str:
         return self.name(int(self.rows[i]))
+
+
+def _default_warmup(car: Any, controller: Any, road: Any, speed: Any = 20.0,
+                    duration: Any = 10.0, dt: Any = 1e-3, seat: Any = DEFAULT_SEAT,
+                    actuator: Any = None, sensor_noise: Any = None, start: Any = None,
+                    **_: Any) -> float:  # fmt: skip
+    """The warm-up :func:`batch` gives a run of ``car`` under ``controller`` by default (the
+    engine's rule reads the pair, the road's kind, the hardware and the start); the other
+    keyword arguments of :func:`batch` are accepted and not read."""
+    if isinstance(speed, Sequence):
+        speed = speed[0]
+    *_, warmup = batch_spec(car, controller, road, 1, 0, speed, duration, dt, [], 1, None, seat,
+                            8, 0, actuator, sensor_noise, None, start, 3, False)  # fmt: skip
+    return float(warmup)
 
 
 def _run_batch(

@@ -15,7 +15,7 @@ import numpy as np
 from .errors import ParameterError, param_error
 from .roads import ISO8608Road
 from .seeding import master_seed
-from .batch import batch
+from .batch import _default_warmup, batch
 from .summary import NOT_METRICS, column_stats
 from .units import current_name, label, metric_unit
 from .vehicle import Vehicle
@@ -238,7 +238,8 @@ def compare(
     **batch_kwargs
         Passed to :func:`damperx.batch` (``speed``, ``duration``, ``dt``, ``warmup``,
         ``seat``, ``record``, ``threads``, and ``actuator``, ``sensor_noise`` as the default
-        hardware of the entries).
+        hardware of the entries). Without ``warmup`` every entry gets the longest of the
+        entries' default warm-ups, so all read the same window of the same roads.
 
     Returns
     -------
@@ -280,6 +281,18 @@ def compare(
     # one master seed for every entry: a Generator is drawn from once, not once each, so all
     # entries drive the same roads
     seed = master_seed(seed)
+    if batch_kwargs.get("warmup") is None:
+        # One window for every entry, so that a paired difference compares the same stretch
+        # of each road: the longest of the entries' default warm-ups.
+        longest = 0.0
+        for name, e in resolved.items():
+            try:
+                longest = max(longest, _default_warmup(
+                    e["car"], e["controller"], road, actuator=e["actuator"],
+                    sensor_noise=e["sensor_noise"], **batch_kwargs))  # fmt: skip
+            except ParameterError as err:
+                raise _named(name, err) from None
+        batch_kwargs["warmup"] = longest
     batches = {}
     for name, e in resolved.items():
         with warnings.catch_warnings(record=True) as caught:

@@ -157,9 +157,10 @@ class Run:
         The body accelerations are fed to the same Rust code the batch streams: the seat
         vertical acceleration ``heave_accel - x pitch_accel + y roll_accel`` weighted by Wk
         (and by Wf for the MSDV), pitch and roll accelerations by We, the filters running from
-        t = 0 and the statistics from the end of the warm-up. For a replayed batch road, with
-        the batch's seat and warm-up, the result is bit-identical to its row of
-        ``batch.metrics``.
+        t = 0 (from rest, or for a random road started stationary from the stationary state
+        ``meta["filter_start"]`` holds) and the statistics from the end of the warm-up. For a
+        replayed batch road, with the batch's seat and warm-up, the result is bit-identical to
+        its row of ``batch.metrics``.
 
         Parameters
         ----------
@@ -198,7 +199,8 @@ class Run:
         with naming_dt(float(self.meta["dt"])):
             out = dict(
                 _native.comfort_of_accels(
-                    self.body_accel, float(self.meta["dt"]), pos, check_real("warmup", warmup)
+                    self.body_accel, float(self.meta["dt"]), pos, check_real("warmup", warmup),
+                    self.meta.get("filter_start"),
                 )
             )
         labels = _native.comfort_labels()
@@ -441,6 +443,7 @@ def _random_road_run(
     diverged = divergence_text(data.pop("diverged"))
     if diverged:
         raise DivergenceError(f"simulation {diverged}")
+    filter_start = data.pop("filter_start", None)
     meta = {
         "vehicle": vehicle,
         "controller": controller,
@@ -454,4 +457,6 @@ def _random_road_run(
         "road_index": spec["first_road"],
         "start": spec["resolved_start"],
     }
+    if filter_start is not None:  # its comfort filters' stationary start (Run.comfort)
+        meta["filter_start"] = tuple(filter_start)
     return Run(data, meta)

@@ -121,11 +121,12 @@ def batch_spec(
             raise param_error("record", f"record: {q!r} is not one of {sorted(RECORDABLE)}")
     duration = check_real("duration", duration)
     dt = check_real("dt", dt)
-    if warmup is None:
-        warmup = 1.0 if isinstance(road, ISO8608Road) else 0.0
-    warmup = check_real("warmup", warmup)
+    # None: the engine's default (none where every run starts exactly stationary, else 1 s
+    # on a random road), read back from check_batch below.
+    if warmup is not None:
+        warmup = check_real("warmup", warmup)
     if isinstance(road, ProfileRoad) and (warn or road.outside == "error"):
-        road._check_extent(max(speeds) * (warmup + duration), stacklevel=5)
+        road._check_extent(max(speeds) * ((warmup or 0.0) + duration), stacklevel=5)
     if isinstance(road, ISO8608Road):
         if road.coherence == "isotropic" and road.track_width is None:
             tracks = {c.track for c in cars}
@@ -173,6 +174,7 @@ def batch_spec(
         notes = _native.check_batch(spec)
     spec["resolved_start"] = notes["start"]  # "rest", "stationary" or "mixed" (a sweep)
     spec["notes"] = notes
+    warmup = spec["warmup"] = float(notes["warmup"])
     if not warn:
         return spec, cars, ctrls, speeds, warmup
     ns = notes["nonstationary"]

@@ -23,6 +23,7 @@ pub fn check_batch<'py>(py: Python<'py>, spec: BatchSpec<'py>) -> PyResult<Bound
     b.validate().py_err()?;
     let d = PyDict::new(py);
     d.set_item("start", b.resolved_start())?;
+    d.set_item("warmup", b.warmup)?;
     match b.stationarity().py_err()? {
         None => d.set_item("nonstationary", py.None())?,
         Some(ns) => {

@@ -105,14 +105,17 @@ pub fn comfort_reaction(a_v: f64) -> PyResult<&'static str> {
 
 /// Comfort columns (name -> value) of a run from its body accelerations `(n, 3)` at the CG,
 /// sampled `dt` apart from t = 0, through the streamed-metrics code: weighting filters from
-/// sample 0, statistics from sample `round(warmup / dt)` on.
+/// sample 0 (in `filter_start`, a replayed road's, or at rest), statistics from sample
+/// `round(warmup / dt)` on.
 #[pyfunction]
+#[pyo3(signature = (body_accel, dt, seat, warmup, filter_start=None))]
 pub fn comfort_of_accels<'py>(
     py: Python<'py>,
     body_accel: PyReadonlyArray2<'py, f64>,
     dt: f64,
     seat: (f64, f64),
     warmup: f64,
+    filter_start: Option<Vec<f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let a = body_accel.as_array();
     if a.ncols() != 3 {
@@ -126,8 +129,12 @@ pub fn comfort_of_accels<'py>(
     let rows: Vec<[f64; 3]> = a.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
     let settings = metrics::MetricSettings::new(seat.0, seat.1, (warmup / dt).round() as usize, dt)
         .py_err()?;
+    let start = filter_start
+        .map(|v| metrics::FilterStart::from_flat(&v))
+        .transpose()
+        .py_err()?;
     let cols = py
-        .detach(|| metrics::comfort_of_accels(&rows, settings))
+        .detach(|| metrics::comfort_of_accels(&rows, settings, start.as_ref()))
         .py_err()?;
     let d = PyDict::new(py);
     for (name, v) in cols {

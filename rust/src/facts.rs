@@ -20,6 +20,7 @@ pub fn add(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CORNERS", metrics::CORNERS.to_vec())?;
     m.add("INPUT_NAMES", linear::INPUT_NAMES.to_vec())?;
     m.add("DEFAULT_SEAT", metrics::DEFAULT_SEAT)?;
+    m.add("DEFAULT_WARMUP", ensemble::DEFAULT_WARMUP)?;
     m.add(
         "RECORDABLE",
         Quantity::ALL

@@ -84,6 +84,9 @@ pub fn traces_dict(py: Python<'_>, tr: damperx::Traces) -> PyResult<Bound<'_, Py
     put("body_accel", tr.body_accel, 3)?;
     put("suspension_travel", tr.suspension_travel, 4)?;
     put("tyre_load", tr.tyre_load, 4)?;
+    if let Some(f) = &tr.filter_start {
+        out.set_item("filter_start", f.to_flat())?;
+    }
     let order = tr.controller_order;
     let xc = PyArray1::from_vec(py, tr.controller_states);
     out.set_item("controller_states", xc.reshape([n, order])?)?;

@@ -274,6 +274,21 @@ impl WeightingFilter {
         self.sections.iter_mut().fold(x, |v, s| s.step(v))
     }
 
+    /// Each section's `([b0, b1, b2], [a1, a2])`, in cascade order.
+    pub fn coefficients(&self) -> impl Iterator<Item = ([f64; 3], [f64; 2])> + '_ {
+        self.sections.iter().map(|s| (s.b, s.a))
+    }
+
+    /// Sets each section's `(s1, s2)` state (e.g. [`Self::stationary_states`]).
+    ///
+    /// Panics unless `states` has one entry per section.
+    pub fn set_states(&mut self, states: &[[f64; 2]]) {
+        assert_eq!(states.len(), self.sections.len(), "one state per section");
+        for (s, v) in self.sections.iter_mut().zip(states) {
+            (s.s1, s.s2) = (v[0], v[1]);
+        }
+    }
+
     /// Clear the state (as if no sample had been seen).
     pub fn reset(&mut self) {
         for s in &mut self.sections {
@@ -327,6 +342,17 @@ impl<T: crate::lanes::Real, const S: usize> LaneFilter<T, S> {
             s1: [T::splat(0.0); S],
             s2: [T::splat(0.0); S],
         })
+    }
+
+    /// Starts lane `l` in `states[l]` (one `(s1, s2)` per section, e.g.
+    /// [`WeightingFilter::stationary_states`]); lanes beyond `states` stay at rest.
+    pub fn with_states(mut self, states: &[&[[f64; 2]]]) -> Self {
+        let at = |l: usize, i: usize, j: usize| states.get(l).map_or(0.0, |s| s[i][j]);
+        for i in 0..S {
+            self.s1[i] = T::from_fn(|l| at(l, i, 0));
+            self.s2[i] = T::from_fn(|l| at(l, i, 1));
+        }
+        self
     }
 
     /// Filter one sample of every lane.

@@ -18,10 +18,12 @@
 //!
 //! One file per concept: [`weighting`] (the analog transfer functions), [`filter`] (their
 //! digital realisation), [`stats`] (the streamed metrics of a weighted record) and [`scale`]
-//! (combining axes, the verbal scale). Everything a user needs is re-exported here.
+//! (combining axes, the verbal scale), [`stationary`] (a filter's state under a sum of
+//! sinusoids, for runs that start stationary). Everything a user needs is re-exported here.
 
 pub mod filter;
 pub mod scale;
+pub mod stationary;
 pub mod stats;
 pub mod weighting;
 
@@ -30,5 +32,6 @@ pub use scale::{
     comfort_band, comfort_reaction, vibration_total_value, COMFORT_BAND_EDGES, COMFORT_LABELS,
     K_PITCH, K_ROLL, K_YAW,
 };
+pub use stationary::LineSignals;
 pub use stats::{metrics_of_signal, ComfortMetrics, LaneVibrationStats, VibrationStats};
 pub use weighting::Weighting;

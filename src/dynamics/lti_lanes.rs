@@ -13,7 +13,7 @@ use crate::lanes::Real;
 #[derive(Debug, Clone)]
 pub(super) struct LtiLanes<T> {
     pub(super) order: usize,
-    /// The order rounded up to 4, 8, 16 or 24: the matrices are padded with zeros to it, so
+    /// The order rounded up to 8, 16 or 24: the matrices are padded with zeros to it, so
     /// the kernel's loops have a compile-time length and keep their accumulators in
     /// registers (a zero entry times a zero padding state adds an exact 0).
     pub(super) stride: usize,
@@ -51,8 +51,10 @@ impl<T: Real> LtiLanes<T> {
         let order = laws.iter().flatten().map(|l| l.order).max().unwrap_or(0);
         let stride = match order {
             0 => 0,
-            1..=4 => 4,
-            5..=8 => 8,
+            // Orders 1-4 run padded to 8 (~7 % slower than a stride of 4, measured:
+            // BENCHMARKS.md), one copy of the march fewer to compile; 16 pays for itself
+            // (24 costs an order-16 law ~26 % more).
+            1..=8 => 8,
             9..=16 => 16,
             _ => N_CTRL,
         };

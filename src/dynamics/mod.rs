@@ -254,7 +254,7 @@ impl<T: Real> Coeffs<T> {
         CTRL + self.order()
     }
 
-    /// [`Coeffs::order`] rounded up to the kernel's padded order (0, 4, 8, 16 or 24 controller
+    /// [`Coeffs::order`] rounded up to the kernel's padded order (0, 8, 16 or 24 controller
     /// states): integrating the padding costs less than a loop of run-time length, and the
     /// padding states stay exactly 0 (their derivative is never written).
     pub fn padded_order(&self) -> usize {
@@ -521,7 +521,6 @@ impl<T: Real> Coeffs<T> {
         } else {
             match self.padded_order() {
                 0 => self.eval_into_at::<PLAIN, 0>(x, w, dx, f),
-                4 => self.eval_into_at::<PLAIN, 4>(x, w, dx, f),
                 8 => self.eval_into_at::<PLAIN, 8>(x, w, dx, f),
                 16 => self.eval_into_at::<PLAIN, 16>(x, w, dx, f),
                 _ => self.eval_into_at::<PLAIN, N_CTRL>(x, w, dx, f),

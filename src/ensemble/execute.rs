@@ -81,39 +81,12 @@ impl<T: Real> Observer<T> for Recorder {
     }
 }
 
-/// Several observers fed the same samples.
-struct Both<'a, A, B: ?Sized>(&'a mut A, &'a mut B);
-
-impl<T, A: Observer<T>, B: Observer<T> + ?Sized> Observer<T> for Both<'_, A, B> {
-    #[inline(always)]
-    fn observe(&mut self, s: &Sample<'_, T>) {
-        self.0.observe(s);
-        self.1.observe(s);
-    }
-}
-
 /// Observes nothing: the second observer of a metrics-only march.
 struct Nothing;
 
 impl<T> Observer<T> for Nothing {
     #[inline(always)]
     fn observe(&mut self, _: &Sample<'_, T>) {}
-}
-
-/// One lane group's march as a [`crate::simd::Task`], so it runs on the lane type's
-/// instruction set.
-struct March<'a, 'r, T, O>(
-    &'a LaneRun<'r, T, LaneRoad<'r>>,
-    &'a mut O,
-    Option<&'a AtomicBool>,
-);
-
-impl<T: Real, O: Observer<T>> crate::simd::Task for March<'_, '_, T, O> {
-    type Output = Result<Vec<Option<Divergence>>>;
-    #[inline(always)]
-    fn run(self) -> Self::Output {
-        self.0.run(self.1, self.2)
-    }
 }
 
 /// Where one lane group writes its roads' results: its rows of the batch's output, so a
@@ -184,6 +157,9 @@ impl Batch {
             .map(|l| ids.start + l.min(ids.len() - 1))
             .collect();
         let mut x0 = [[0.0; N_STATE]; 8];
+        // A stationary start's comfort filters start stationary too (crate::metrics).
+        let mut filters: Vec<Option<FilterStart>> = vec![None; T::LANES];
+        let start_filters = |body: &LineSignals| FilterStart::stationary(body, self.dt);
         if let Some(mut gen) = scratch.generator.take() {
             scratch
                 .profiles
@@ -194,6 +170,7 @@ impl Batch {
                     // A padding lane repeats the group's last road: its lane reads that road's
                     // grid (below) and start, not a second copy generated again.
                     x0[l] = x0[ids.len() - 1];
+                    filters[l] = filters[ids.len() - 1].clone();
                     continue;
                 }
                 let (v, c) = (pick(&self.vehicles, road), pick(&self.controllers, road));
@@ -208,18 +185,19 @@ impl Batch {
                     filled = match scratch.response(v, c, &self.hardware) {
                         Ok(resp) => {
                             let wheelbase = v.wheelbase();
-                            x0[l] = if kept_road {
+                            let (x, body) = if kept_road {
                                 let index = self.first_road + road as u64;
                                 let l = v.tyre_footprint.to_bits();
                                 let key = ((*gen.road(), self.seed, index, l), wheelbase.to_bits());
                                 let inputs = kept_line_inputs(key, || {
                                     LineInputs::new(&lines, Some(dx), wheelbase)
                                 });
-                                resp.state_for_inputs(&inputs, speed)
+                                resp.start_for_inputs(&inputs, speed, self.dt)
                             } else {
-                                resp.state_for_lines(&lines, Some(dx), speed, wheelbase)
+                                resp.start_for_lines(&lines, Some(dx), speed, wheelbase, self.dt)
                             };
-                            Ok(())
+                            x0[l] = x;
+                            start_filters(&body).map(|f| filters[l] = Some(f))
                         }
                         Err(e) => Err(e.clone()),
                     };
@@ -243,7 +221,9 @@ impl Batch {
                     .map_err(|e| e.clone())?;
                 // The sine the tyres see (under a footprint: its amplitude times sinc).
                 let sine = seen.of(v).sine().expect("a sine road is seen as a sine");
-                x0[l] = resp.state_for_sine(sine, speed, v.wheelbase());
+                let (x, body) = resp.start_for_sine(sine, speed, v.wheelbase(), self.dt);
+                x0[l] = x;
+                filters[l] = Some(start_filters(&body)?);
             }
         } else if let BatchRoad::Fixed(road @ AnyRoad::Profile(_)) = &self.road {
             // From rest on a measured profile: on the heights under the wheels (see
@@ -283,7 +263,12 @@ impl Batch {
             .map(|&i| pick(&self.vehicles, i).static_wheel_load(G))
             .collect();
         let settings = MetricSettings::new(self.seat.0, self.seat.1, self.warmup_steps(), self.dt)?;
-        let mut metrics = LaneMetrics::<T>::new(settings, &loads)?;
+        let mut traces = traces;
+        if let Some(tr) = traces.as_mut() {
+            tr.filter_start = filters[0].clone();
+        }
+        let filters: Vec<Option<&FilterStart>> = filters.iter().map(Option::as_ref).collect();
+        let mut metrics = LaneMetrics::<T>::new(settings, &loads, &filters)?;
         let mut coeffs = Coeffs::<T>::from_lanes(|l| {
             (
                 pick(&self.vehicles, lanes[l]),
@@ -318,18 +303,16 @@ impl Batch {
             seat: self.seat,
             out: vec![Vec::new(); T::LANES],
         };
-        // One march per lane type, run where T's instruction set is enabled (crate::simd):
-        // the metrics are inlined into it, and whatever else observes (the recorded
-        // quantities, a replay's traces, nothing) is one dynamic call per step. A march per
-        // observer type was three full copies of the kernel per lane type to compile; the
-        // call costs under 1 % of a lane group's step, and only reads the sample.
+        // The one march of lane type T (LaneRun::march_observed): the metrics inlined into
+        // it, whatever else observes (the recorded quantities, a replay's traces, nothing) one
+        // dynamic call per step.
         let mut nothing = Nothing;
         let extra: &mut dyn Observer<T> = match (traces, self.record.is_empty()) {
             (Some(tr), _) => tr,
             (None, true) => &mut nothing,
             (None, false) => &mut rec,
         };
-        let diverged = T::enter(March(&run, &mut Both(&mut metrics, extra), cancel))?;
+        let diverged = run.march_observed(Some(&mut metrics), extra, cancel)?;
         let rows = metrics.finish();
         let results = rows.into_iter().zip(diverged).zip(rec.out);
         let slots = out.metrics.iter_mut().zip(out.divergence.iter_mut());
@@ -460,10 +443,12 @@ impl Batch {
         // them, so a one-road call does not march seven padding copies (the same bits: the
         // lane width never changes a road's result).
         let lanes = self.lanes.min(self.n_roads.next_power_of_two());
-        // `lanes` is the widest vector a path may use: each path has one vector type (SSE2
-        // two doubles, AVX2 four, AVX-512 eight), because every lane type is one more full
-        // copy of the kernel to compile, and a vector of several registers (AVX2 x8, SSE2 x4
-        // or x8) measured no faster than one register (BENCHMARKS.md).
+        // `lanes` is the widest vector a path may use: each path has one kernel (the SSE2
+        // baseline one road at a time, AVX2 four, AVX-512 eight), because every lane type is
+        // one more full copy of the kernel to compile, and a vector of several registers
+        // (AVX2 x8, SSE2 x4 or x8) measured no faster than one register (BENCHMARKS.md). The
+        // SSE2 baseline runs the one-road kernel every path has for a single road: a kernel of
+        // SSE2 pairs would be a fourth copy for CPUs without AVX2 (none made since 2015).
         let n = self.n_steps()?;
         let mut out = BatchOutput {
             metrics: vec![[0.0; N_METRICS]; self.n_roads],
@@ -478,7 +463,6 @@ impl Batch {
         };
         let o = &mut out;
         match (lanes, simd) {
-            (1, _) => self.run_lanes::<f64>(o, progress, cancel, here)?,
             #[cfg(target_arch = "x86_64")]
             (4, Simd::Avx2 | Simd::Avx512) | (8, Simd::Avx2) => {
                 self.run_lanes::<Avx2x4>(o, progress, cancel, here)?
@@ -487,7 +471,7 @@ impl Batch {
             (8, Simd::Avx512) => self.run_lanes::<Avx512x8>(o, progress, cancel, here)?,
             #[cfg(not(target_arch = "x86_64"))]
             (4 | 8, _) => self.run_lanes::<crate::lanes::f64x4>(o, progress, cancel, here)?,
-            _ => self.run_lanes::<f64x2>(o, progress, cancel, here)?,
+            _ => self.run_lanes::<f64>(o, progress, cancel, here)?,
         };
         Ok(out)
     }

@@ -17,14 +17,15 @@ use std::sync::{Arc, Mutex};
 use rayon::prelude::*;
 
 use crate::actuator::{Actuator, Hardware};
+use crate::comfort::LineSignals;
 use crate::controller::Controller;
 use crate::dynamics::{Coeffs, N_STATE};
 use crate::error::{check_non_negative, check_positive, Error, Result};
 use crate::integrator::{Divergence, LaneRun, NoiseSpec, Observer, Sample};
-use crate::lanes::{f64x2, Real};
+use crate::lanes::Real;
 use crate::linear::{check_bump_stop_step, check_step};
 use crate::memo::memo;
-use crate::metrics::{LaneMetrics, MetricSettings, G, N_METRICS};
+use crate::metrics::{FilterStart, LaneMetrics, MetricSettings, G, N_METRICS};
 use crate::road::iso8608::{kept, Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
 use crate::road::{AnyRoad, LaneGrid, LaneRoad, SeenRoad};
 use crate::run::Traces;
@@ -36,7 +37,7 @@ mod plan;
 mod scratch;
 
 pub use execute::run_on_threads;
-pub use plan::{NonStationary, NONSTATIONARY_SHARE};
+pub use plan::{NonStationary, DEFAULT_WARMUP, NONSTATIONARY_SHARE};
 pub use scratch::{release_buffers, reuse_counts, Reuse};
 
 /// The road every run of a batch drives: a random ISO 8608 road per run, or one fixed road.
@@ -132,8 +133,8 @@ pub struct Batch {
     pub dt: f64,
     /// Time simulated before the statistics start, s. Started from rest, random roads fade in
     /// (raised cosine over the distance covered in the first half of it) so the start is
-    /// smooth; started stationary, it lets the ISO 2631 weighting filters (which start from
-    /// rest at t = 0) settle.
+    /// smooth, and the start-up transient passes. Started stationary, the ISO 2631 weighting
+    /// filters start stationary too, so a linear loop needs none ([`Batch::default_warmup`]).
     pub warmup: f64,
     /// Initial state: at rest, or the stationary state of the loop's linear part on the run's
     /// road (random or sine roads; see [`crate::stationary`]).

@@ -4,6 +4,10 @@
 use super::scratch::*;
 use super::*;
 
+/// The warm-up of a batch on a random road whose runs may hold a start-up transient, s
+/// ([`Batch::default_warmup`]).
+pub const DEFAULT_WARMUP: f64 = 1.0;
+
 /// What makes the loop of `vehicle` on `act` not linear, in words (`None`: it is linear).
 fn nonlinear_parts(vehicle: &Vehicle, act: &Actuator) -> Option<String> {
     let parts: Vec<&str> = [
@@ -182,6 +186,29 @@ impl Batch {
             }
             Start::Auto => Start::Rest,
             s => s,
+        }
+    }
+
+    /// The warm-up a batch gets when none is given, s: none where every run starts in its
+    /// exact stationary state, that is, a stationary start (the loop, and the comfort filters
+    /// with it) of a linear loop without sensor noise, and on fixed roads (a flat, bump or
+    /// profile road has no stationary response to wait for; a sine road starts in its steady
+    /// state); [`DEFAULT_WARMUP`] elsewhere on a random road, for the start-up transient of a
+    /// run from rest or of a non-linear loop started from its linear part's state. The rest
+    /// of the batch (its `warmup` among it) is not read.
+    pub fn default_warmup(&self) -> f64 {
+        if !matches!(self.road, BatchRoad::Iso8608(_)) {
+            return 0.0;
+        }
+        let act = &self.hardware.actuator;
+        let exact = !self.hardware.noise.is_active()
+            && self.pairs().iter().all(|&(v, c)| {
+                nonlinear_parts(v, act).is_none() && self.start_of(v, c) == Start::Stationary
+            });
+        if exact {
+            0.0
+        } else {
+            DEFAULT_WARMUP
         }
     }
 

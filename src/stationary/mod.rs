@@ -36,11 +36,17 @@
 //! against `random_response` in the Python suite.
 //!
 //! Only the road-driven part is made stationary: sensor noise and demands start from rest.
+//!
+//! The `start_for_*` forms also give each line's body accelerations (`i w` times the heave,
+//! pitch and roll rates' amplitudes, summed over the modes in a fixed order so that every
+//! SIMD path gives the same bits), from which the comfort filters start stationary too
+//! ([`crate::comfort::stationary`], [`crate::metrics::FilterStart`]).
 
 use nalgebra::DMatrix;
 use rustfft::num_complex::Complex;
 
 use crate::actuator::Actuator;
+use crate::comfort::LineSignals;
 use crate::controller::Controller;
 use crate::dynamics::{ACT, CTRL, N_STATE};
 use crate::error::{Error, Result};
@@ -361,25 +367,104 @@ impl StationaryResponse {
 
     /// The steady state at t = 0 on a sine road (the road is evaluated exactly).
     pub fn state_for_sine(&self, road: &SineRoad, speed: f64, wheelbase: f64) -> [f64; N_STATE] {
-        // A sin(theta) = Re(-i A e^{i theta}); the right track lags by the phase.
-        let z = C::new(0.0, -road.amplitude);
-        let lag = C::from_polar(1.0, -road.phase_deg.to_radians());
-        let n = 1.0 / road.wavelength;
-        let line = (n, corners(n, z, z * lag, wheelbase));
-        self.state_for(std::iter::once(line), speed)
+        self.state_for(std::iter::once(sine_line(road, wheelbase)), speed)
+    }
+
+    /// [`Self::state_for_inputs`], and the body accelerations' lines sampled every `dt` (s):
+    /// heave (m/s^2), pitch and roll (rad/s^2) at the CG, the comfort filters' inputs, from
+    /// which [`crate::metrics::FilterStart::stationary`] starts them stationary too.
+    pub fn start_for_inputs(
+        &self,
+        inputs: &LineInputs,
+        speed: f64,
+        dt: f64,
+    ) -> ([f64; N_STATE], LineSignals) {
+        let mut body = LineSignals::new(3);
+        let x = self.state_and_body(inputs.inputs.iter().copied(), speed, Some((dt, &mut body)));
+        body.pad();
+        (x, body)
+    }
+
+    /// [`Self::start_for_inputs`] straight from the lines.
+    pub fn start_for_lines(
+        &self,
+        lines: &RoadLines,
+        grid_dx: Option<f64>,
+        speed: f64,
+        wheelbase: f64,
+        dt: f64,
+    ) -> ([f64; N_STATE], LineSignals) {
+        let mut body = LineSignals::new(3);
+        let lines = line_inputs(lines, grid_dx, wheelbase);
+        let x = self.state_and_body(lines, speed, Some((dt, &mut body)));
+        body.pad();
+        (x, body)
+    }
+
+    /// [`Self::state_for_sine`] with the body accelerations' line, as
+    /// [`Self::start_for_inputs`].
+    pub fn start_for_sine(
+        &self,
+        road: &SineRoad,
+        speed: f64,
+        wheelbase: f64,
+        dt: f64,
+    ) -> ([f64; N_STATE], LineSignals) {
+        let mut body = LineSignals::new(3);
+        let x = self.state_and_body(
+            std::iter::once(sine_line(road, wheelbase)),
+            speed,
+            Some((dt, &mut body)),
+        );
+        body.pad();
+        (x, body)
     }
 
     /// `Re sum (i w I - A)^-1 B u(w)` over lines `(n, corner inputs)` (see the module docs).
     fn state_for(&self, lines: impl Iterator<Item = (f64, [C; 4])>, speed: f64) -> [f64; N_STATE] {
+        self.state_and_body(lines, speed, None)
+    }
+
+    /// Where the model keeps engine state `i` (None when it is not modelled: at rest).
+    fn position(&self, i: usize) -> Option<usize> {
+        self.idx.iter().position(|&k| k == i)
+    }
+
+    /// [`Self::state_for`], and with `body = Some((dt, out))` each line's body accelerations
+    /// pushed to `out`: `i w` times the heave, pitch and roll rates' amplitudes.
+    fn state_and_body(
+        &self,
+        lines: impl Iterator<Item = (f64, [C; 4])>,
+        speed: f64,
+        mut body: Option<(f64, &mut LineSignals)>,
+    ) -> [f64; N_STATE] {
         let n_states = self.a.nrows();
         let two_pi = 2.0 * std::f64::consts::PI;
         let mut x = vec![C::new(0.0, 0.0); n_states];
+        let rates = BODY_RATES.map(|i| self.position(i));
+        let with_body = body.is_some();
+        // Adds a line's rate amplitudes `r` as accelerations `i w r` at `theta = w dt`.
+        let mut push = |omega: f64, r: [C; 3]| {
+            if let Some((dt, out)) = body.as_mut() {
+                let jw = C::new(0.0, omega);
+                out.push(omega * *dt, &r.map(|v| jw * v));
+            }
+        };
         match &self.modal {
             Some(m) => {
+                let rows = with_body.then(|| {
+                    rates.map(|p| {
+                        (0..n_states)
+                            .map(|k| p.map_or(C::new(0.0, 0.0), |p| m.v[(p, k)]))
+                            .collect::<Vec<C>>()
+                    })
+                });
                 let q = ModalSum {
                     modal: m,
                     lines,
                     speed,
+                    rows: rows.as_ref(),
+                    body: &mut push,
                 }
                 .run_on_best();
                 for (i, xi) in x.iter_mut().enumerate() {
@@ -399,7 +484,17 @@ impl StationaryResponse {
                 for (n, h) in lines {
                     // a line at an eigenvalue cannot occur in a loop checked asymptotically
                     // stable; if rounding made it singular, the line is left out
-                    hess.add_line(two_pi * n * speed, &h, &mut m, &mut y, &mut sum);
+                    let omega = two_pi * n * speed;
+                    if hess.add_line(omega, &h, &mut m, &mut y, &mut sum) {
+                        push(
+                            omega,
+                            rates.map(|p| {
+                                p.map_or(C::new(0.0, 0.0), |p| {
+                                    (0..n_states).map(|k| hess.q[(p, k)] * y[k]).sum()
+                                })
+                            }),
+                        );
+                    }
                 }
                 for (i, xi) in x.iter_mut().enumerate() {
                     for (k, sk) in sum.iter().enumerate() {
@@ -414,6 +509,22 @@ impl StationaryResponse {
         }
         out
     }
+}
+
+/// Engine states whose derivatives the comfort filters take: the heave, pitch and roll rates.
+const BODY_RATES: [usize; 3] = [
+    crate::vehicle::idx::HEAVE_RATE,
+    crate::vehicle::idx::PITCH_RATE,
+    crate::vehicle::idx::ROLL_RATE,
+];
+
+/// A sine road as one line: `A sin(theta) = Re(-i A e^{i theta})`, the right track lagging by
+/// the phase.
+fn sine_line(road: &SineRoad, wheelbase: f64) -> (f64, [C; 4]) {
+    let z = C::new(0.0, -road.amplitude);
+    let lag = C::from_polar(1.0, -road.phase_deg.to_radians());
+    let n = 1.0 / road.wavelength;
+    (n, corners(n, z, z * lag, wheelbase))
 }
 
 /// The four corners' inputs of a line `(Z_left, Z_right)` at wavenumber `n` (cycle/m): front
@@ -470,13 +581,20 @@ impl LineInputs {
 /// performs for `(wh + jw * wr) * h`, `num +=` and `num / (jw - lambda)` (products by the zero
 /// real part of `jw` included), so the sums are bit-identical to the complex-number loop they
 /// replace (tested against it on every path).
-struct ModalSum<'a, I> {
+///
+/// With `rows` (per body rate, its row of `V`, one entry per mode), each line's rate
+/// amplitudes `sum_k V_rk q_k(line)` go to `body` too, summed over the modes in eight fixed
+/// virtual lanes (mode `k` in lane `k mod 8`, the lanes added in order), so that they are the
+/// same bits on every path.
+struct ModalSum<'a, 'b, I> {
     modal: &'a Modal,
     lines: I,
     speed: f64,
+    rows: Option<&'a [Vec<C>; 3]>,
+    body: &'b mut dyn FnMut(f64, [C; 3]),
 }
 
-impl<I: Iterator<Item = (f64, [C; 4])>> ModalSum<'_, I> {
+impl<I: Iterator<Item = (f64, [C; 4])>> ModalSum<'_, '_, I> {
     fn run_on_best(self) -> Vec<C> {
         self.run_on(crate::simd::active_or_baseline())
     }
@@ -499,9 +617,9 @@ impl<I: Iterator<Item = (f64, [C; 4])>> ModalSum<'_, I> {
 }
 
 /// [`ModalSum`] on lanes `T`, one mode per lane.
-struct ModalLanes<'a, T, I>(ModalSum<'a, I>, [T; 0]);
+struct ModalLanes<'a, 'b, T, I>(ModalSum<'a, 'b, I>, [T; 0]);
 
-impl<T, I> crate::simd::Task for ModalLanes<'_, T, I>
+impl<T, I> crate::simd::Task for ModalLanes<'_, '_, T, I>
 where
     T: crate::lanes::Real + std::ops::Div<Output = T>,
     I: Iterator<Item = (f64, [C; 4])>,
@@ -513,6 +631,8 @@ where
             modal: m,
             lines,
             speed,
+            rows,
+            body,
         } = self.0;
         let n = m.lambda.len();
         struct Chunk<T> {
@@ -522,6 +642,9 @@ where
             wri: [T; 4],
             lr: T,
             li: T,
+            /// The body rates' rows of V (zero without `rows`).
+            vr: [T; 3],
+            vi: [T; 3],
         }
         let w_lanes = T::LANES;
         let chunks: Vec<Chunk<T>> = (0..n.div_ceil(w_lanes))
@@ -543,12 +666,17 @@ where
                     // Padding modes get lambda = -1 (a finite quotient, never read).
                     lr: T::from_fn(|j| at(j).map_or(-1.0, |k| m.lambda[k].re)),
                     li: col(&|k| m.lambda[k].im),
+                    vr: [0, 1, 2].map(|r| col(&|k| rows.map_or(0.0, |v| v[r][k].re))),
+                    vi: [0, 1, 2].map(|r| col(&|k| rows.map_or(0.0, |v| v[r][k].im))),
                 }
             })
             .collect();
         let zero = T::splat(0.0);
         let mut q: Vec<(T, T)> = vec![(zero, zero); chunks.len()];
         let two_pi = 2.0 * std::f64::consts::PI;
+        // The body rates' per-line sums, slot `b % slots` for chunk b (virtual lane k mod 8).
+        let slots = 8 / w_lanes;
+        let mut rate = vec![[(zero, zero); 3]; slots];
         for (wn, h) in lines {
             let omega = two_pi * wn * speed;
             let w = T::splat(omega);
@@ -556,7 +684,8 @@ where
                 [0, 1, 2, 3].map(|c| T::splat(h[c].re)),
                 [0, 1, 2, 3].map(|c| T::splat(h[c].im)),
             );
-            for (ch, (qr, qi)) in chunks.iter().zip(q.iter_mut()) {
+            rate.fill([(zero, zero); 3]);
+            for (b, (ch, (qr, qi))) in chunks.iter().zip(q.iter_mut()).enumerate() {
                 let (mut nr, mut ni) = (zero, zero);
                 for c in 0..4 {
                     // jw * wr: (0 wr.re - w wr.im, 0 wr.im + w wr.re)
@@ -571,8 +700,33 @@ where
                 let norm = dr * dr + di * di;
                 let re = nr * dr + ni * di;
                 let im = ni * dr - nr * di;
-                *qr = *qr + re / norm;
-                *qi = *qi + im / norm;
+                let (tr, ti) = (re / norm, im / norm);
+                *qr = *qr + tr;
+                *qi = *qi + ti;
+                if rows.is_some() {
+                    let slot = &mut rate[b % slots];
+                    for r in 0..3 {
+                        let (vr, vi) = (ch.vr[r], ch.vi[r]);
+                        slot[r].0 = slot[r].0 + (vr * tr - vi * ti);
+                        slot[r].1 = slot[r].1 + (vr * ti + vi * tr);
+                    }
+                }
+            }
+            if rows.is_some() {
+                let amplitude = [0, 1, 2].map(|r| {
+                    let (mut re, mut im) = ([0.0; 8], [0.0; 8]);
+                    for (slot, v) in rate.iter().enumerate() {
+                        v[r].0.store(&mut re[slot * w_lanes..]);
+                        v[r].1.store(&mut im[slot * w_lanes..]);
+                    }
+                    let mut sum = C::new(0.0, 0.0);
+                    for v in 0..8 {
+                        sum.re += re[v];
+                        sum.im += im[v];
+                    }
+                    sum
+                });
+                body(omega, amplitude);
             }
         }
         (0..n)
@@ -664,6 +818,8 @@ mod tests {
                     modal: m,
                     lines: it().map(|(n, zl, zr)| (n, corners(n, zl, zr))),
                     speed: 20.0,
+                    rows: None,
+                    body: &mut |_, _| {},
                 }
                 .run_on(s);
                 assert_eq!(got.len(), want.len());
@@ -828,6 +984,8 @@ mod timing {
                 modal: m,
                 lines: it().map(|(n, zl, zr)| (n, corners(n, zl, zr))),
                 speed: 20.0,
+                rows: None,
+                body: &mut |_, _| {},
             }
             .run_on_best();
             t_vec += t.elapsed().as_secs_f64();

@@ -31,7 +31,9 @@ pytestmark = tyre_pulls
 
 
 def run_batch(**kw):
-    """A small default ensemble: paper car, LMFC, class C, 20 m/s, 1 s + 1 s warm-up."""
+    """A small default ensemble: paper car, LMFC, class C, 20 m/s, 1 s + 1 s warm-up (given:
+    a batch's default warm-up is none when every run starts exactly stationary, which a
+    sweep with a passive pair does not)."""
     args = dict(
         car=CAR,
         controller=LMFC,
@@ -41,6 +43,7 @@ def run_batch(**kw):
         speed=20.0,
         duration=DUR,
         dt=DT,
+        warmup=1.0 if isinstance(kw.get("road", ROAD), damperx.ISO8608Road) else None,
         progress=False,
     )
     args.update(kw)

@@ -109,12 +109,15 @@ def test_a_damping_actuator_has_negative_power():
 
 
 @pytest.mark.parametrize("seat", [(0.2, 0.37), (-0.8, -0.4)])
+@pytest.mark.filterwarnings("ignore::damperx.NonStationaryWarning")  # arithmetic is tested
 def test_the_seat_point_is_a_rigid_floor_point(seat):
     # seat_aw from the engine against Wk applied here to ddz - x ddtheta + y ddphi of the
-    # recorded body accelerations at the CG: no seat dynamics between floor and occupant
+    # recorded body accelerations at the CG: no seat dynamics between floor and occupant.
+    # From rest, where the engine's filters start as this one does (started stationary, they
+    # start in their stationary state: tests/python/test_warmup.py).
     run = damperx.batch(damperx.Vehicle(csf=1500.0, csr=1500.0, ct=100.0), damperx.PD(),
                         damperx.ISO8608Road("C"), n_roads=1, duration=2.0, seat=seat,
-                        record=["body_accel"], progress=False)  # fmt: skip
+                        record=["body_accel"], start="rest", progress=False)  # fmt: skip
     acc = run.traces["body_accel"][0]
     floor = acc[:, 0] - seat[0] * acc[:, 1] + seat[1] * acc[:, 2]
     aw = damperx.comfort.apply(floor, 1 / 1e-3, "Wk")

@@ -249,10 +249,31 @@ def iso_batch():
     ), seat
 
 
-def test_batch_streamed_equals_offline_after_warmup(iso_batch):
+@pytest.fixture(scope="module")
+def iso_batch_rest():
+    # from rest, where the streamed filters start as iso2631.apply's do (started stationary
+    # they start in their stationary state: tests/python/test_warmup.py)
+    seat = (0.55, -0.3)
+    return damperx.batch(
+        damperx.Vehicle(csf=1500.0, csr=1500.0, ct=100.0),
+        damperx.PD(20.0, 5.0),
+        damperx.ISO8608Road("C"),
+        n_roads=4,
+        seed=11,
+        duration=4.0,
+        warmup=0.75,
+        seat=seat,
+        record=["seat_accel", "body_accel"],
+        start="rest",
+        progress=False,
+    ), seat
+
+
+@pytest.mark.filterwarnings("ignore::damperx.NonStationaryWarning")  # arithmetic is tested
+def test_batch_streamed_equals_offline_after_warmup(iso_batch_rest):
     # Reference: iso2631.apply on the recorded traces from t = 0 (where the streamed filters
     # start too), then MODEL.md's definitions with numpy on the samples from the warm-up on.
-    b, seat = iso_batch
+    b, seat = iso_batch_rest
     k0 = int(round(0.75 / b.meta["dt"]))
     fs = 1 / b.meta["dt"]
     for i in range(b.n_roads):

@@ -118,6 +118,7 @@ def record_roads(n_roads: int, seed: int, chunk: int = 40, **road_kw) -> np.ndar
             speed=V,
             duration=16.0,
             dt=DT,
+            warmup=WARMUP,
             progress=False,
             record=["road"],
             first_road=first,

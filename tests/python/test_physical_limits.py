@@ -478,7 +478,9 @@ def test_limits_bit_identical_across_threads_and_lanes() -> None:
             base.replace(travel_limit=0.03, bump_stop_stiffness=5e4), DAMPED]  # fmt: skip
     per_road = [c for c in cars for _ in range(3)]
     road = damperx.ISO8608Road("D")
-    kw = dict(n_roads=len(per_road), seed=5, duration=1.0, progress=False)
+    # one window for both batches (by default the paper car's own batch, all its runs
+    # exactly stationary, would have none)
+    kw = dict(n_roads=len(per_road), seed=5, duration=1.0, warmup=1.0, progress=False)
     runs = {}
     for threads, lanes in ((1, 1), (2, 8), (2, 4)):
         with pytest.warns(damperx.ModelValidityWarning):  # the linear cars pull on class D

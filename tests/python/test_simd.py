@@ -44,7 +44,7 @@ def test_build_info_names_the_active_path():
     assert "sse2" in info["simd_supported"]
     assert set(info["simd_supported"]) <= {"sse2", "avx2", "avx512"}
     # the width of the path's one vector type: SSE2 two doubles, AVX2 four, AVX-512 eight
-    assert info["lanes"] == {"sse2": 2, "avx2": 4, "avx512": 8}[info["simd"]]
+    assert info["lanes"] == {"sse2": 1, "avx2": 4, "avx512": 8}[info["simd"]]
     assert info["version"] == damperx.__version__
     if os.environ.get("DAMPERX_SIMD") is None:
         # unforced, the widest path the CPU has runs
@@ -62,7 +62,7 @@ def test_every_path_gives_the_scalar_bits():
         out = json.loads(p.stdout.strip().splitlines()[-1])
         assert out["info"]["simd"] == simd
         assert out["info"]["simd_env"] == simd
-        assert out["info"]["lanes"] == {"sse2": 2, "avx2": 4, "avx512": 8}[simd]
+        assert out["info"]["lanes"] == {"sse2": 1, "avx2": 4, "avx512": 8}[simd]
         assert out["lanes"] == [out["scalar"]] * 3, simd
         seen[simd] = out["scalar"]
     assert len(set(seen.values())) == 1, seen

@@ -175,9 +175,11 @@ def test_compare_entries_of_cars_controllers_and_hardware():
     runs = {"passive": (CAR, damperx.Passive(), None, None), "LMFC": (CAR, LMFC, None, None),
             "LMFC, slow actuator": (CAR, LMFC, slow, None),
             "LMFC, heavy, noisy": (heavy, LMFC, None, noise)}  # fmt: skip
+    # compare() gives every entry the longest of their default warm-ups (the passive paper
+    # car starts at rest: 1 s), so that all read the same window
     for name, (car, ctrl, act, sn) in runs.items():
         ref = damperx.batch(car, ctrl, ROAD, n_roads=4, seed=2, actuator=act, sensor_noise=sn,
-                            **KW).metrics  # fmt: skip
+                            warmup=1.0, **KW).metrics  # fmt: skip
         cols = ["seat_aw", "force_rms_fl", "tyre_load_ratio_rl", "travel_peak_rr"]
         np.testing.assert_array_equal(cmp.metrics[name][cols].to_numpy(), ref[cols].to_numpy())
         assert cmp.entries[name] == {"car": car, "controller": ctrl, "actuator": act,

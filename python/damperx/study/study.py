@@ -30,10 +30,11 @@ import numpy as np
 from ..actuator import SensorNoise
 from ..batch import _run_batch
 from ..crg import read_crg
-from ..facts import DEFAULT_SEAT
+from ..facts import DEFAULT_SEAT, DEFAULT_WARMUP
 from ..errors import param_error, ParameterError, StepSizeError, UnstableDesignError
 from ..controllers import LMFC, LTIController
 from ..roads import FlatRoad, ProfileRoad
+from ..spec import batch_spec
 from ..damper import Damper
 from ..vehicle import DAMPER_FIELDS, PER_AXLE, Vehicle
 from .sampling import _draw, _sampler_id
@@ -120,6 +121,7 @@ class Study:
         self._keys: list[str] | None = None
         self._groups: list[tuple[Any, ...]] | None = None
         self.points, self.objects, self.hardware = self._expand()
+        self._default_warmups()
         self._check_steps()
         if len(self.refused) == self.n_points:  # nothing would run: the study is wrong
             raise self._refusals[min(self._refusals)]
@@ -415,7 +417,9 @@ class Study:
         else:
             road = build("road", _ROAD_CLASS[rtype], rfields, {"class": "road_class"})
         run = sec("run")
-        warmup = run.get("warmup", 1.0 if rtype == "iso8608" else 0.0)
+        # NaN: the engine's default for the point's run, resolved once the points are built
+        # (Study._default_warmups)
+        warmup = run.get("warmup", math.nan if rtype == "iso8608" else 0.0)
 
         point: dict[str, Any] = {}
         for k, v in dataclasses.asdict(vehicle).items():
@@ -476,6 +480,27 @@ class Study:
                 if k in n:
                     point[_HARDWARE_COLUMN["sensor_noise", k]] = n[k]
         return point, (vehicle, controller, road), (actuator, noise), refusal
+
+    def _default_warmups(self) -> None:
+        """Give each point without a ``run.warmup`` the warm-up :func:`damperx.batch` gives its
+        run by default (the engine's rule: none where the run starts exactly stationary, else
+        1 s on a random road), once per distinct car, controller and hardware."""
+        found: dict[tuple[Any, ...], float] = {}
+        for i, p in enumerate(self.points):
+            if not math.isnan(p["warmup"]):
+                continue
+            car, ctrl, road = self.objects[i]
+            act, noise = self.hardware[i]
+            key = (car, ctrl, act, noise)
+            if key not in found:
+                try:
+                    *_, found[key] = batch_spec(
+                        car, ctrl, road, 1, self.seed, p["speed"], p["duration"], p["dt"], [],
+                        1, None, (p["seat_x"], p["seat_y"]), 8, 0, act, noise, warn=False,
+                    )  # fmt: skip
+                except (ParameterError, TypeError):  # refused below, or its controller unbuilt
+                    found[key] = DEFAULT_WARMUP
+            p["warmup"] = found[key]
 
     def _check_steps(self) -> None:
         """Probe, before any work, every point for what the engine would refuse: a dt RK4

@@ -28,8 +28,8 @@ pub struct BatchSpec<'py> {
     duration: f64,
     /// s
     dt: f64,
-    /// s
-    warmup: f64,
+    /// s; `None`: the engine's default for the batch (`Batch::default_warmup`)
+    warmup: Option<f64>,
     start: String,
     /// m ahead of, m left of the CG
     seat: (f64, f64),
@@ -53,7 +53,7 @@ impl BatchSpec<'_> {
             .map(|n| Quantity::from_name(n))
             .collect::<Result<Vec<_>, _>>()
             .py_err()?;
-        Ok(Batch {
+        let mut batch = Batch {
             vehicles: self.vehicles.iter().map(|v| v.get().0).collect(),
             controllers: self.controllers.iter().map(|c| c.get().0.clone()).collect(),
             speeds: self.speeds,
@@ -63,13 +63,17 @@ impl BatchSpec<'_> {
             first_road: self.first_road,
             duration: self.duration,
             dt: self.dt,
-            warmup: self.warmup,
+            warmup: self.warmup.unwrap_or(0.0),
             start: Start::from_name(&self.start).py_err()?,
             seat: self.seat,
             record,
             decimate: self.decimate,
             lanes: self.lanes,
             hardware: HardwareSpec::build_or_ideal(self.hardware)?,
-        })
+        };
+        if self.warmup.is_none() {
+            batch.warmup = batch.default_warmup();
+        }
+        Ok(batch)
     }
 }
