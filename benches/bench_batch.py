@@ -2,7 +2,7 @@
 
 The canonical case of the speed targets: the paper's car (``damperx.Vehicle()``), LMFC with
 the Table 2 gains, ISO 8608 class C roads, 20 m/s, dt = 1 ms, 10 s measured per road (plus
-the 1 s warm-up damperx adds for random roads), 2000 roads.
+a 1 s warm-up, given to damperx as the peers simulate it), 2000 roads.
 
 The numpy peer is the code a user would write instead of damperx: the closed loop in matrix
 form ``dx = A x + B w`` (A, B from ``damperx.linear.state_space``: 17 states with the LMFC
@@ -48,7 +48,9 @@ import damperx  # noqa: E402
 SPEED = 20.0
 DT = 1e-3
 DURATION = 10.0
-WARMUP = 1.0  # damperx.batch's default for random roads: fade-in over its first half
+# The peers' warm-up, given to damperx too so that both do the same work (damperx's default
+# under a stationary start is none since issue 22; 1 s from rest).
+WARMUP = 1.0
 SEED = 1
 GD_N0_C = 256e-6  # class C geometric mean, m^3
 N0 = 0.1
@@ -65,6 +67,7 @@ def canonical_batch(n_roads: int, threads: int | None, duration: float = DURATIO
     """Run the canonical batch; return (Batch, wall seconds)."""
     car, ctrl = damperx.Vehicle(), damperx.LMFC()
     road = kw.pop("road", damperx.ISO8608Road(road_class="C"))
+    kw.setdefault("warmup", WARMUP)
     t0 = time.perf_counter()
     b = damperx.batch(
         car, ctrl, road, n_roads=n_roads, seed=SEED, speed=SPEED, duration=duration, dt=DT,

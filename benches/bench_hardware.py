@@ -1,7 +1,7 @@
 """Cost of real suspension hardware in the kernel (issue 25): damper curves, anti-roll bars and
 semi-active dampers, against the paper car, in one process.
 
-The canonical batch (class C, 20 m/s, dt 1 ms, 10 s + 1 s warm-up, stationary start, metrics
+The canonical batch (class C, 20 m/s, dt 1 ms, 10 s + 1 s warm-up (given: every set-up the same work), stationary start, metrics
 only) with Table 2 LMFC on:
 
 - the paper car (the base);
@@ -47,7 +47,7 @@ def main() -> None:
         "semi-active 15 ms, LMFC": (paper, damperx.SemiActiveDamper(300.0, 4000.0, 0.015)),
     }
     road = damperx.ISO8608Road("C")
-    kw = dict(n_roads=args.roads, seed=1, speed=20.0, duration=10.0, dt=1e-3,
+    kw = dict(n_roads=args.roads, seed=1, speed=20.0, duration=10.0, dt=1e-3, warmup=1.0,
               threads=args.threads, progress=False, start="stationary")  # fmt: skip
     warnings.simplefilter("ignore")  # the paper car's linear tyre pulls on class C: expected
     steps = args.roads * round(11.0 / 1e-3)

@@ -1,6 +1,6 @@
 """Cost of a user's LTIController in the kernel (issue 11): an order-8 law against LMFC.
 
-The canonical batch (paper car, class C, 20 m/s, dt 1 ms, 10 s + 1 s warm-up, stationary
+The canonical batch (paper car, class C, 20 m/s, dt 1 ms, 10 s + a given 1 s warm-up, stationary
 start, metrics only) with the Table 2 LMFC and with an order-8 LTIController that measures
 the six body signals and the four suspension travels and commands the four corner forces
 (dense A 8x8, B 8x10, C 4x8, D 4x10: the PD law in D plus a filter bank in the states).
@@ -65,7 +65,7 @@ def main() -> None:
         "LTI 8, 6 meas -> 3 modes": order8_modes(car),
         "LTI 8, 10 meas -> 4 forces": order8(car),
     }
-    kw = dict(n_roads=args.roads, seed=1, speed=20.0, duration=10.0, dt=1e-3,
+    kw = dict(n_roads=args.roads, seed=1, speed=20.0, duration=10.0, dt=1e-3, warmup=1.0,
               threads=args.threads, progress=False, start=args.start)  # fmt: skip
     import warnings
 

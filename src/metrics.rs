@@ -21,9 +21,10 @@
 //! the band between `-c_min v_i` and `-c_max v_i` (0 without one; a force actuator's limit is
 //! `saturation_fraction_*`).
 
+use crate::comfort::stationary::{FilterPlan, FilterStates};
 use crate::comfort::{
-    ComfortMetrics, LaneFilter, LaneVibrationStats, LineSignals, Weighting, WeightingFilter,
-    COMFORT_BAND_EDGES, K_PITCH, K_ROLL,
+    ComfortMetrics, LaneFilter, LaneVibrationStats, Weighting, WeightingFilter, COMFORT_BAND_EDGES,
+    K_PITCH, K_ROLL,
 };
 use crate::error::{check_finite, Result};
 use crate::integrator::{Observer, Sample};
@@ -72,29 +73,35 @@ pub struct FilterStart {
 }
 
 impl FilterStart {
-    /// The comfort filters' stationary states when the body accelerations at the CG are the
-    /// lines `body` (signals heave m/s^2, pitch and roll rad/s^2, sampled every `dt` s).
-    pub fn stationary(body: &LineSignals, dt: f64) -> Result<Self> {
+    /// The filters to start for runs sampled every `dt` (s), in the channel order
+    /// [`Self::from_states`] reads: `Wk` under each of the heave, pitch and roll accelerations,
+    /// `Wf` likewise, `We` under the pitch and the roll acceleration.
+    pub fn plan(dt: f64) -> Result<FilterPlan> {
         let design = |w| WeightingFilter::new(w, dt);
         let (wk, we, wf) = (
             design(Weighting::Wk)?,
             design(Weighting::We)?,
             design(Weighting::Wf)?,
         );
-        let three = |f: &WeightingFilter| -> [Vec<[f64; 2]>; 3] {
-            let mut v = f.stationary_states(body, &[0, 1, 2]).into_iter();
-            [0, 1, 2].map(|_| v.next().expect("three signals"))
-        };
-        let [we_pitch, we_roll]: [Vec<[f64; 2]>; 2] = we
-            .stationary_states(body, &[1, 2])
-            .try_into()
-            .expect("two signals");
-        Ok(FilterStart {
-            wk: three(&wk),
-            wf: three(&wf),
-            we_pitch,
-            we_roll,
-        })
+        let axis = |j: usize| std::array::from_fn(|i| if i == j { 1.0 } else { 0.0 });
+        let mut channels: Vec<(usize, [f64; 3])> = Vec::with_capacity(8);
+        for filter in [0, 2] {
+            channels.extend((0..3).map(|j| (filter, axis(j))));
+        }
+        channels.extend([(1, axis(1)), (1, axis(2))]);
+        Ok(FilterPlan::new(&[&wk, &we, &wf], channels))
+    }
+
+    /// The start from the states of [`Self::plan`]'s channels (per channel, per section).
+    pub fn from_states(states: FilterStates) -> Self {
+        let mut it = states.into_iter();
+        let mut next = || it.next().expect("the plan's eight channels");
+        FilterStart {
+            wk: [next(), next(), next()],
+            wf: [next(), next(), next()],
+            we_pitch: next(),
+            we_roll: next(),
+        }
     }
 
     /// Values in [`Self::to_flat`]'s order.

@@ -216,7 +216,7 @@ def _plot_stationarity(path: Path, n_roads: int = 48) -> None:
     ax.plot(windows, means["stationary"], "s-", label='start="stationary" (default)')
     ax.axhline(exact, color="k", ls="--", label="exact stationary (random_response)")
     ax.set_xscale("log")
-    ax.set_xlabel("measured window after the 1 s warm-up (s)")
+    ax.set_xlabel("measured window (s; from t = 0 stationary, after a 1 s warm-up from rest)")
     ax.set_ylabel("RMS over roads of seat a_w (m/s^2)")
     ax.set_title(f"Paper car, Table 2 LMFC, class C, 20 m/s, {n_roads} roads")
     ax.legend()

@@ -32,6 +32,5 @@ pub use scale::{
     comfort_band, comfort_reaction, vibration_total_value, COMFORT_BAND_EDGES, COMFORT_LABELS,
     K_PITCH, K_ROLL, K_YAW,
 };
-pub use stationary::LineSignals;
 pub use stats::{metrics_of_signal, ComfortMetrics, LaneVibrationStats, VibrationStats};
 pub use weighting::Weighting;

@@ -1,5 +1,5 @@
-//! The stationary state of a [`WeightingFilter`] driven by a sum of sinusoids: where its
-//! sections' states would be at sample 0 had the filter been fed the signal forever, so that a
+//! The stationary state of [`WeightingFilter`]s driven by a sum of sinusoids: where their
+//! sections' states would be at sample 0 had the filters been fed the signal forever, so that a
 //! run started in the car's stationary state ([`crate::stationary`]) needs no warm-up for its
 //! comfort filters either.
 //!
@@ -8,215 +8,264 @@
 //! The input is `x[k] = Re sum_m X_m z_m^k`, `z_m = exp(i theta_m)`, `theta_m = omega_m dt`
 //! (rad per sample). A direct-form-II-transposed biquad `y = b0 x + s1`, `s1' = b1 x - a1 y +
 //! s2`, `s2' = b2 x - a2 y` driven by one line has, in its steady state, `y[k] = Re Y z^k` with
-//! `Y = X N(w) / D(w)`, `w = 1 / z`, `N(w) = b0 + b1 w + b2 w^2`, `D(w) = 1 + a1 w + a2 w^2`,
-//! and the states `S2 = (b2 X - a2 Y) w` and `S1 = (b1 X - a1 Y + S2) w` (the recursions with
-//! every signal proportional to `z^k`). A cascade feeds each section's `Y` to the next. The
-//! state at sample 0 is `Re sum_m S`, exact for an asymptotically stable filter (every
-//! section's poles are inside the unit circle by design).
+//! `Y = H X`, `H = N(w) / D(w)`, `w = 1 / z`, `N(w) = b0 + b1 w + b2 w^2`, `D(w) = 1 + a1 w +
+//! a2 w^2`, and the states `S2 = (b2 X - a2 Y) w` and `S1 = (b1 X - a1 Y + S2) w` (the
+//! recursions with every signal proportional to `z^k`). A cascade feeds each section's `Y` to
+//! the next. The state at sample 0 is `Re sum_m S`, exact for an asymptotically stable filter
+//! (every section's poles are inside the unit circle by design).
+//!
+//! A [`FilterPlan`] names the filters and their channels: each channel is one filter driven by
+//! a weighted sum of three signals (the body's heave, pitch and roll accelerations; the seat's
+//! signal is one such sum). [`PlanLanes`] adds lines a lane vector at a time; the stationary
+//! start ([`crate::stationary`]) feeds it each line's accelerations inside its own sum over the
+//! lines, so that the road's lines are read once.
 //!
 //! Units: the states are in the unit of the input record (m/s^2, rad/s^2); `theta` in rad per
 //! sample.
 //!
-//! Contracts: the result is the same bits on every SIMD path ([`crate::simd`]): the lines run
-//! in lanes, but each lane's partial sum is one of eight fixed "virtual lanes" (line `m` in
-//! virtual lane `m mod 8`), and the eight are added in one fixed order. Tested against a
-//! scalar complex-number loop and against the filter run over a long stretch of the sinusoids.
-
-use num_complex::Complex64;
+//! Contracts: the result is the same bits on every SIMD path ([`crate::simd`]) and lane width:
+//! lines come in blocks of eight, line `j` of a block adds to "virtual lane" `j` whatever the
+//! width, and the eight virtual lanes are added in one fixed order at the end; the angle's
+//! cosine and sine come from add, sub and mul alone ([`cos_sin`]). Tested against the
+//! recursions written with complex numbers and against a filter run for 200 s from rest.
 
 use super::filter::WeightingFilter;
 use crate::lanes::Real;
-use crate::simd::{LaneTask, Simd};
 
-/// Lines every lane width shares: the widest lane width, the number of virtual lanes.
-const VIRTUAL: usize = 8;
+/// Lines per block: the widest lane width, the number of virtual lanes.
+pub const BLOCK: usize = 8;
 
-/// The lines of a set of signals sampled every `dt`: per line its digital frequency and each
-/// signal's complex amplitude. Held column by column, padded with silent lines to a multiple
-/// of eight, so every lane width reads whole vectors.
-#[derive(Debug, Clone, Default)]
-pub struct LineSignals {
-    n: usize,
-    /// rad per sample
-    theta: Vec<f64>,
-    /// Per signal, the real and imaginary parts of its amplitude per line.
-    re: Vec<Vec<f64>>,
-    im: Vec<Vec<f64>>,
+/// Signals a channel's input is a weighted sum of (the body's heave, pitch and roll
+/// accelerations for the comfort filters).
+pub const SIGNALS: usize = 3;
+
+/// A plan's stationary states: per channel, per section `(s1, s2)`.
+pub type FilterStates = Vec<Vec<[f64; 2]>>;
+
+/// Most filters and sections per filter a [`FilterPlan`] holds (the comfort filters: three,
+/// of at most four sections).
+pub const MAX_FILTERS: usize = 4;
+pub const MAX_SECTIONS: usize = 4;
+
+/// Filters and channels to start stationary: channel `c` is filter `channels[c].0` driven by
+/// `sum_j channels[c].1[j] signal_j`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FilterPlan {
+    /// Per filter, each section's `([b0, b1, b2], [a1, a2])`.
+    filters: Vec<Vec<([f64; 3], [f64; 2])>>,
+    channels: Vec<(usize, [f64; SIGNALS])>,
+    /// Sample interval, s.
+    pub dt: f64,
 }
 
-impl LineSignals {
-    /// No lines yet, of `n_signals` signals.
-    pub fn new(n_signals: usize) -> Self {
-        LineSignals {
-            re: vec![Vec::new(); n_signals],
-            im: vec![Vec::new(); n_signals],
-            ..LineSignals::default()
-        }
-    }
-
-    /// Lines held (padding excluded).
-    pub fn len(&self) -> usize {
-        self.n
-    }
-
-    /// Whether no line is held.
-    pub fn is_empty(&self) -> bool {
-        self.n == 0
-    }
-
-    /// Room for `n` more lines.
-    pub fn reserve(&mut self, n: usize) {
-        self.theta.reserve(n + VIRTUAL);
-        for v in self.re.iter_mut().chain(self.im.iter_mut()) {
-            v.reserve(n + VIRTUAL);
-        }
-    }
-
-    /// Adds the line at `theta` rad per sample with the amplitudes `x` (one per signal).
-    #[inline]
-    pub fn push(&mut self, theta: f64, x: &[Complex64]) {
-        assert_eq!(x.len(), self.re.len(), "one amplitude per signal");
-        self.unpad();
-        self.theta.push(theta);
-        for (j, v) in x.iter().enumerate() {
-            self.re[j].push(v.re);
-            self.im[j].push(v.im);
-        }
-        self.n += 1;
-    }
-
-    /// Drops the padding (before a push), when there is any.
-    fn unpad(&mut self) {
-        let n = self.n;
-        if self.theta.len() == n {
-            return;
-        }
-        self.theta.truncate(n);
-        for v in self.re.iter_mut().chain(self.im.iter_mut()) {
-            v.truncate(n);
-        }
-    }
-
-    /// Silent lines (amplitude 0 at theta = 0) up to a multiple of eight, so that every lane
-    /// width reads whole vectors: each adds exactly zero, `D(1) = 1 + a1 + a2` being nonzero
-    /// for a stable section. Done once the lines are in ([`WeightingFilter::stationary_states`]
-    /// needs it).
-    pub fn pad(&mut self) {
-        let len = self.n.next_multiple_of(VIRTUAL);
-        self.theta.resize(len, 0.0);
-        for v in self.re.iter_mut().chain(self.im.iter_mut()) {
-            v.resize(len, 0.0);
-        }
-    }
-}
-
-impl WeightingFilter {
-    /// For each of `signals` (indices into `lines`, at most [`MAX_SIGNALS`]), the `(s1, s2)`
-    /// state of each section at sample 0 with that signal as the input since forever (see the
-    /// module docs), on the active SIMD path. `lines` must be padded ([`LineSignals::pad`]).
-    pub fn stationary_states(&self, lines: &LineSignals, signals: &[usize]) -> Vec<Vec<[f64; 2]>> {
-        self.stationary_states_on(crate::simd::active_or_baseline(), lines, signals)
-    }
-
-    /// [`Self::stationary_states`] on path `s` (one this CPU has).
-    pub fn stationary_states_on(
-        &self,
-        s: Simd,
-        lines: &LineSignals,
-        signals: &[usize],
-    ) -> Vec<Vec<[f64; 2]>> {
+impl FilterPlan {
+    /// The plan of `filters`, all sampled every `dt` (s), and their `channels`.
+    ///
+    /// Panics if a channel names a filter that is not there, or past [`MAX_FILTERS`] filters
+    /// or [`MAX_SECTIONS`] sections.
+    pub fn new(filters: &[&WeightingFilter], channels: Vec<(usize, [f64; SIGNALS])>) -> Self {
         assert!(
-            signals.len() <= MAX_SIGNALS,
-            "at most {MAX_SIGNALS} signals a pass"
+            channels.iter().all(|c| c.0 < filters.len()),
+            "a channel's filter"
         );
-        assert_eq!(lines.theta.len() % VIRTUAL, 0, "LineSignals::pad first");
-        let sections: Vec<([f64; 3], [f64; 2])> = self.coefficients().collect();
-        crate::simd::on_lanes(
-            s,
-            StatesTask {
-                sections: &sections,
-                lines,
-                signals,
-            },
-        )
+        assert!(
+            filters.len() <= MAX_FILTERS,
+            "at most {MAX_FILTERS} filters"
+        );
+        assert!(
+            filters.iter().all(|f| f.n_sections() <= MAX_SECTIONS),
+            "sections"
+        );
+        FilterPlan {
+            dt: filters.first().map_or(1.0, |f| f.dt()),
+            filters: filters.iter().map(|f| f.coefficients().collect()).collect(),
+            channels,
+        }
+    }
+
+    /// Channels of the plan.
+    pub fn n_channels(&self) -> usize {
+        self.channels.len()
+    }
+
+    /// Sections of channel `c`'s filter.
+    pub fn n_sections(&self, c: usize) -> usize {
+        self.filters[self.channels[c].0].len()
+    }
+
+    /// The states of lines given one by one: `(omega rad/s, amplitudes of the signals)`, on
+    /// SIMD path `s` ([`PlanLanes`] in blocks of eight). Per channel, per section `(s1, s2)`.
+    pub fn states_of(
+        &self,
+        s: crate::simd::Simd,
+        lines: &[(f64, [num_complex::Complex64; SIGNALS])],
+    ) -> FilterStates {
+        crate::simd::on_lanes(s, StatesTask { plan: self, lines })
     }
 }
-
-/// Signals one pass of [`WeightingFilter::stationary_states`] takes: the sections' responses
-/// at a line are computed once for all of them.
-pub const MAX_SIGNALS: usize = 3;
 
 struct StatesTask<'a> {
-    sections: &'a [([f64; 3], [f64; 2])],
-    lines: &'a LineSignals,
-    signals: &'a [usize],
+    plan: &'a FilterPlan,
+    lines: &'a [(f64, [num_complex::Complex64; SIGNALS])],
 }
 
-impl LaneTask for StatesTask<'_> {
-    type Output = Vec<Vec<[f64; 2]>>;
+impl crate::simd::LaneTask for StatesTask<'_> {
+    type Output = FilterStates;
     #[inline(always)]
-    fn run<T: Real>(self) -> Vec<Vec<[f64; 2]>> {
-        let StatesTask {
-            sections,
-            lines,
-            signals,
-        } = self;
-        let w = T::LANES;
-        let slots = VIRTUAL / w;
-        let (ns, nsig) = (sections.len(), signals.len());
+    fn run<T: Real>(self) -> Self::Output {
+        let mut lanes = PlanLanes::<T>::new(self.plan);
+        for block in self.lines.chunks(BLOCK) {
+            let at = |j: usize| block.get(j);
+            let omega: [f64; BLOCK] = std::array::from_fn(|j| at(j).map_or(0.0, |l| l.0));
+            lanes.start_block(&omega);
+            for sub in 0..BLOCK / T::LANES {
+                let lane = |l: usize| at(sub * T::LANES + l);
+                let w = T::from_fn(|l| lane(l).map_or(0.0, |v| v.0));
+                let x: [(T, T); SIGNALS] = std::array::from_fn(|j| {
+                    (
+                        T::from_fn(|l| lane(l).map_or(0.0, |v| v.1[j].re)),
+                        T::from_fn(|l| lane(l).map_or(0.0, |v| v.1[j].im)),
+                    )
+                });
+                lanes.add(sub, w, &x);
+            }
+        }
+        lanes.finish()
+    }
+}
+
+/// [`FilterPlan`]'s sums on lanes `T`: per channel, section and slot (`BLOCK / T::LANES`
+/// vectors make a block), the sums of `Re S1` and `Re S2`.
+pub struct PlanLanes<T> {
+    coef: Vec<Vec<([T; 3], [T; 2])>>,
+    channels: Vec<(usize, [T; SIGNALS])>,
+    dt: T,
+    /// `acc[offset[c] + section * slots + slot]`
+    acc: Vec<(T, T)>,
+    offset: Vec<usize>,
+    /// Per filter, its channels.
+    by_filter: Vec<Vec<usize>>,
+    /// The current block's halvings ([`cos_sin`]).
+    halvings: u32,
+}
+
+impl<T: Real> PlanLanes<T> {
+    /// Empty sums for `plan`.
+    #[inline(always)]
+    pub fn new(plan: &FilterPlan) -> Self {
+        let slots = BLOCK / T::LANES;
+        let mut offset = Vec::with_capacity(plan.channels.len());
+        let mut len = 0;
+        for c in 0..plan.channels.len() {
+            offset.push(len);
+            len += plan.n_sections(c) * slots;
+        }
+        let zero = T::splat(0.0);
+        PlanLanes {
+            coef: plan
+                .filters
+                .iter()
+                .map(|f| {
+                    f.iter()
+                        .map(|(b, a)| (b.map(T::splat), a.map(T::splat)))
+                        .collect()
+                })
+                .collect(),
+            channels: plan
+                .channels
+                .iter()
+                .map(|&(f, w)| (f, w.map(T::splat)))
+                .collect(),
+            dt: T::splat(plan.dt),
+            acc: vec![(zero, zero); len],
+            offset,
+            by_filter: (0..plan.filters.len())
+                .map(|f| {
+                    (0..plan.channels.len())
+                        .filter(|&c| plan.channels[c].0 == f)
+                        .collect()
+                })
+                .collect(),
+            halvings: 0,
+        }
+    }
+
+    /// Starts a block of eight lines of angular frequencies `omega` (rad/s; a missing line's
+    /// is 0): fixes the block's halvings, the same for every lane width.
+    #[inline(always)]
+    pub fn start_block(&mut self, omega: &[f64; BLOCK]) {
+        let dt = self.dt.lane(0);
+        let top = omega.iter().fold(0.0f64, |m, w| m.max((w * dt).abs()));
+        self.halvings = halvings(top);
+    }
+
+    /// Adds sub-vector `sub` of the block (lines `sub * LANES ..`): angular frequencies `w`
+    /// (rad/s) and each signal's amplitude `(re, im)`.
+    #[inline(always)]
+    pub fn add(&mut self, sub: usize, w: T, x: &[(T, T); SIGNALS]) {
+        let slots = BLOCK / T::LANES;
         let zero = T::splat(0.0);
         let one = T::splat(1.0);
         let two = T::splat(2.0);
-        // acc[(sig * ns + section) * slots + slot] = (sum Re S1, sum Re S2) of the slot's lines
-        let mut acc = vec![(zero, zero); nsig * ns * slots];
-        let coef: Vec<([T; 3], [T; 2])> = sections
-            .iter()
-            .map(|(b, a)| (b.map(T::splat), a.map(T::splat)))
-            .collect();
-        let mut x = [(zero, zero); MAX_SIGNALS];
-        let halvings = halvings(&lines.theta);
-        for (b, i) in (0..lines.theta.len()).step_by(w).enumerate() {
-            let slot = b % slots;
-            let (c, s) = cos_sin(T::from_slice(&lines.theta[i..]), halvings);
-            // w = exp(-i theta) = (c, -s), w^2 = (c2, -s2)
-            let c2 = c * c - s * s;
-            let s2 = two * c * s;
-            for (j, &sig) in signals.iter().enumerate() {
-                x[j] = (
-                    T::from_slice(&lines.re[sig][i..]),
-                    T::from_slice(&lines.im[sig][i..]),
-                );
-            }
-            for (k, &([b0, b1, b2], [a1, a2])) in coef.iter().enumerate() {
-                // H = N(w) / D(w), once for every signal
+        let (c, s) = cos_sin(w * self.dt, self.halvings);
+        // w = exp(-i theta) = (c, -s), w^2 = (c2, -s2)
+        let c2 = c * c - s * s;
+        let s2 = two * c * s;
+        // Per filter and section, at these lines, once for all its channels: the response
+        // H = N / D and the states per unit input, S2 = G2 X and S1 = G1 X (the recursions
+        // are linear in X): G2 = (b2 - a2 H) w, G1 = (b1 - a1 H + G2) w, w = (c, -s).
+        for (f, coef) in self.coef.iter().enumerate() {
+            let mut g = [[(zero, zero); 3]; MAX_SECTIONS];
+            for (gk, &([b0, b1, b2], [a1, a2])) in g.iter_mut().zip(coef) {
                 let (nr, ni) = (b0 + b1 * c + b2 * c2, zero - (b1 * s + b2 * s2));
                 let (dr, di) = (one + a1 * c + a2 * c2, zero - (a1 * s + a2 * s2));
                 let inv = one / (dr * dr + di * di);
-                let hr = (nr * dr + ni * di) * inv;
-                let hi = (ni * dr - nr * di) * inv;
-                for (j, xj) in x.iter_mut().take(nsig).enumerate() {
-                    let (xr, xi) = *xj;
-                    let (yr, yi) = (xr * hr - xi * hi, xr * hi + xi * hr);
-                    // S2 = (b2 X - a2 Y) w, S1 = (b1 X - a1 Y + S2) w; w = (c, -s)
-                    let (qr, qi) = (b2 * xr - a2 * yr, b2 * xi - a2 * yi);
-                    let (s2r, s2i) = (qr * c + qi * s, qi * c - qr * s);
-                    let (rr, ri) = (b1 * xr - a1 * yr + s2r, b1 * xi - a1 * yi + s2i);
-                    let s1r = rr * c + ri * s;
-                    let a = &mut acc[(j * ns + k) * slots + slot];
+                let (hr, hi) = ((nr * dr + ni * di) * inv, (ni * dr - nr * di) * inv);
+                let (pr, pi) = (b2 - a2 * hr, zero - a2 * hi);
+                let (g2r, g2i) = (pr * c + pi * s, pi * c - pr * s);
+                let (rr, ri) = (b1 - a1 * hr + g2r, zero - a1 * hi + g2i);
+                let (g1r, g1i) = (rr * c + ri * s, ri * c - rr * s);
+                *gk = [(hr, hi), (g1r, g1i), (g2r, g2i)];
+            }
+            let g = &g[..coef.len()];
+            for &ch in &self.by_filter[f] {
+                let wt = self.channels[ch].1;
+                let (mut xr, mut xi) = (zero, zero);
+                for j in 0..SIGNALS {
+                    xr = xr + wt[j] * x[j].0;
+                    xi = xi + wt[j] * x[j].1;
+                }
+                let acc = &mut self.acc[self.offset[ch]..];
+                for (k, &[(hr, hi), (g1r, g1i), (g2r, g2i)]) in g.iter().enumerate() {
+                    let s1r = xr * g1r - xi * g1i;
+                    let s2r = xr * g2r - xi * g2i;
+                    let a = &mut acc[k * slots + sub];
                     *a = (a.0 + s1r, a.1 + s2r);
-                    *xj = (yr, yi);
+                    (xr, xi) = (xr * hr - xi * hi, xr * hi + xi * hr);
                 }
             }
         }
-        (0..nsig)
-            .map(|j| {
-                (0..ns)
+    }
+
+    /// Per channel, per section `(s1, s2)`: the virtual lanes added in order.
+    pub fn finish(&self) -> FilterStates {
+        let w = T::LANES;
+        let slots = BLOCK / w;
+        (0..self.channels.len())
+            .map(|ch| {
+                let n = self.coef[self.channels[ch].0].len();
+                (0..n)
                     .map(|k| {
+                        let (mut s1, mut s2) = ([0.0; BLOCK], [0.0; BLOCK]);
+                        for slot in 0..slots {
+                            let (a, b) = self.acc[self.offset[ch] + k * slots + slot];
+                            a.store(&mut s1[slot * w..]);
+                            b.store(&mut s2[slot * w..]);
+                        }
                         let mut out = [0.0; 2];
-                        for v in 0..VIRTUAL {
-                            let (s1, s2) = acc[(j * ns + k) * slots + v / w];
-                            out[0] += s1.lane(v % w);
-                            out[1] += s2.lane(v % w);
+                        for v in 0..BLOCK {
+                            out[0] += s1[v];
+                            out[1] += s2[v];
                         }
                         out
                     })
@@ -247,10 +296,9 @@ const SERIES: ([f64; SERIES_TERMS], [f64; SERIES_TERMS]) = {
 /// Largest |theta| [`cos_sin`]'s series takes before its doublings, rad.
 const SERIES_RANGE: f64 = 0.4;
 
-/// How many times every line's angle is halved before the series, so that the largest is
-/// within [`SERIES_RANGE`]: one count for all lines, so every lane width computes the same.
-fn halvings(theta: &[f64]) -> u32 {
-    let top = theta.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+/// How many times an angle up to `top` (rad) is halved before the series, so that it is
+/// within [`SERIES_RANGE`].
+fn halvings(top: f64) -> u32 {
     let mut k = 0;
     while top / f64::from(1u32 << k) > SERIES_RANGE && k < 30 {
         k += 1;
@@ -259,9 +307,9 @@ fn halvings(theta: &[f64]) -> u32 {
 }
 
 /// `(cos theta, sin theta)` per lane from add, sub and mul alone (the same IEEE operations on
-/// every lane width and SIMD path, and ~10x cheaper than a scalar `sin_cos` per line): Taylor
-/// series of `theta / 2^k` to degree 17, within 1e-16 there, then `k` double-angle steps
-/// (each multiplies the rounding by about 2; the start needs ~1e-12).
+/// every lane width and SIMD path, and several times cheaper than a scalar `sin_cos` per
+/// line): Taylor series of `theta / 2^k` to degree 17, within 1e-16 there, then `k`
+/// double-angle steps (each about doubles the rounding; the start needs ~1e-12).
 #[inline(always)]
 fn cos_sin<T: Real>(theta: T, k: u32) -> (T, T) {
     let x = theta * T::splat(1.0 / f64::from(1u32 << k));
@@ -283,65 +331,24 @@ fn cos_sin<T: Real>(theta: T, k: u32) -> (T, T) {
 mod tests {
     use super::*;
     use crate::comfort::Weighting;
+    use crate::simd::Simd;
+    use num_complex::Complex64;
     use std::f64::consts::PI;
 
-    /// A few lines with amplitudes and frequencies spread over the weighting's band.
-    fn lines(dt: f64) -> (LineSignals, Vec<(f64, Complex64)>) {
-        let mut out = LineSignals::new(1);
-        let mut raw = Vec::new();
-        for m in 0..37 {
-            let f = 0.05 * 1.23f64.powi(m); // 0.05 Hz .. ~90 Hz
-            let x = Complex64::from_polar(0.1 + 0.02 * m as f64, 0.7 * m as f64);
-            let theta = 2.0 * PI * f * dt;
-            out.push(theta, &[x]);
-            raw.push((theta, x));
-        }
-        out.pad();
-        (out, raw)
-    }
-
-    #[test]
-    fn states_are_the_complex_recursions_on_every_path() {
-        // Against the module docs' recursions written with num_complex, line by line.
-        let dt = 1e-3;
-        for w in [Weighting::Wk, Weighting::We, Weighting::Wf] {
-            let f = WeightingFilter::new(w, dt).unwrap();
-            let (sig, raw) = lines(dt);
-            let mut want = vec![[0.0; 2]; f.n_sections()];
-            for &(theta, x0) in &raw {
-                let wz = Complex64::from_polar(1.0, -theta);
-                let mut x = x0;
-                for (k, (b, a)) in f.coefficients().enumerate() {
-                    let n = b[0] + b[1] * wz + b[2] * wz * wz;
-                    let d = 1.0 + a[0] * wz + a[1] * wz * wz;
-                    let y = x * n / d;
-                    let s2 = (b[2] * x - a[1] * y) * wz;
-                    let s1 = (b[1] * x - a[0] * y + s2) * wz;
-                    want[k][0] += s1.re;
-                    want[k][1] += s2.re;
-                    x = y;
-                }
-            }
-            let paths = Simd::all_supported();
-            let first = f.stationary_states_on(paths[0], &sig, &[0]).remove(0);
-            for p in paths {
-                let got = f.stationary_states_on(p, &sig, &[0]).remove(0);
-                assert_eq!(
-                    got,
-                    first,
-                    "{w} on {} differs from {}",
-                    p.name(),
-                    Simd::Sse2.name()
-                );
-            }
-            // Rounding only (the high-pass sections' numerators cancel near z = 1): 1e-9.
-            for (g, e) in first.iter().zip(&want) {
-                for j in 0..2 {
-                    let scale = e[j].abs().max(1e-3);
-                    assert!((g[j] - e[j]).abs() < 1e-9 * scale, "{w}: {g:?} vs {e:?}");
-                }
-            }
-        }
+    /// 37 lines spread over the weighting's band, three signals each.
+    fn lines() -> Vec<(f64, [Complex64; SIGNALS])> {
+        (0..37)
+            .map(|m| {
+                let f = 0.05 * 1.23f64.powi(m); // 0.05 Hz .. ~90 Hz
+                let x = |j: usize| {
+                    Complex64::from_polar(
+                        0.1 + 0.02 * (m as f64 + j as f64),
+                        0.7 * m as f64 + j as f64,
+                    )
+                };
+                (2.0 * PI * f, [x(0), x(1), x(2)])
+            })
+            .collect()
     }
 
     #[test]
@@ -349,13 +356,60 @@ mod tests {
         // Against std's sin_cos, over the angles a line takes (up to pi after halvings).
         for i in 0..=4000 {
             let t = i as f64 * 3.2e-3 - 3.2;
-            let k = halvings(&[t]);
-            let (c, s) = cos_sin(t, k);
+            let (c, s) = cos_sin(t, halvings(t.abs()));
             let (ws, wc) = t.sin_cos();
             assert!(
                 (c - wc).abs() < 4e-15 && (s - ws).abs() < 4e-15,
                 "{t}: {c} {s}"
             );
+        }
+    }
+
+    #[test]
+    fn states_are_the_complex_recursions_on_every_path() {
+        // Against the module docs' recursions written with num_complex, line by line, for a
+        // channel of each weighting on a weighted sum of the three signals.
+        let dt = 1e-3;
+        let f: Vec<WeightingFilter> = [Weighting::Wk, Weighting::We, Weighting::Wf]
+            .map(|w| WeightingFilter::new(w, dt).unwrap())
+            .into();
+        let channels = vec![
+            (0, [1.0, -0.2, 0.37]),
+            (1, [0.0, 1.0, 0.0]),
+            (2, [0.5, 0.0, -2.0]),
+        ];
+        let plan = FilterPlan::new(&[&f[0], &f[1], &f[2]], channels.clone());
+        let raw = lines();
+        let paths = Simd::all_supported();
+        let first = plan.states_of(paths[0], &raw);
+        for p in &paths {
+            assert_eq!(plan.states_of(*p, &raw), first, "{} differs", p.name());
+        }
+        for (ch, &(fi, wt)) in channels.iter().enumerate() {
+            let mut want = vec![[0.0; 2]; f[fi].n_sections()];
+            for &(omega, xs) in &raw {
+                let wz = Complex64::from_polar(1.0, -omega * dt);
+                let mut x = xs[0] * wt[0] + xs[1] * wt[1] + xs[2] * wt[2];
+                for (k, (b, a)) in f[fi].coefficients().enumerate() {
+                    let y = x * (b[0] + b[1] * wz + b[2] * wz * wz)
+                        / (1.0 + a[0] * wz + a[1] * wz * wz);
+                    let s2 = (b[2] * x - a[1] * y) * wz;
+                    let s1 = (b[1] * x - a[0] * y + s2) * wz;
+                    want[k][0] += s1.re;
+                    want[k][1] += s2.re;
+                    x = y;
+                }
+            }
+            // Rounding only (the high-pass sections' numerators cancel near z = 1): 1e-9.
+            for (g, e) in first[ch].iter().zip(&want) {
+                for j in 0..2 {
+                    let scale = e[j].abs().max(1e-3);
+                    assert!(
+                        (g[j] - e[j]).abs() < 1e-9 * scale,
+                        "channel {ch}: {g:?} vs {e:?}"
+                    );
+                }
+            }
         }
     }
 
@@ -366,10 +420,11 @@ mod tests {
         // next samples is that of the filter started at sample 0 in the stationary state.
         let dt = 2e-3;
         let f0 = WeightingFilter::new(Weighting::Wf, dt).unwrap();
-        let (sig, raw) = lines(dt);
+        let plan = FilterPlan::new(&[&f0], vec![(0, [1.0, 0.0, 0.0])]);
+        let raw = lines();
         let signal = |k: i64| -> f64 {
             raw.iter()
-                .map(|&(th, x)| (x * Complex64::from_polar(1.0, th * k as f64)).re)
+                .map(|&(om, x)| (x[0] * Complex64::from_polar(1.0, om * dt * k as f64)).re)
                 .sum()
         };
         let warm = (200.0 / dt) as i64;
@@ -378,7 +433,7 @@ mod tests {
             long.step(signal(k));
         }
         let mut started = f0.clone();
-        started.set_states(&f0.stationary_states(&sig, &[0])[0]);
+        started.set_states(&plan.states_of(crate::simd::active_or_baseline(), &raw)[0]);
         for k in 0..2000 {
             let (a, b) = (long.step(signal(k)), started.step(signal(k)));
             assert!((a - b).abs() < 1e-9, "sample {k}: {a} vs {b}");

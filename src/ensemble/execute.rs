@@ -159,7 +159,7 @@ impl Batch {
         let mut x0 = [[0.0; N_STATE]; 8];
         // A stationary start's comfort filters start stationary too (crate::metrics).
         let mut filters: Vec<Option<FilterStart>> = vec![None; T::LANES];
-        let start_filters = |body: &LineSignals| FilterStart::stationary(body, self.dt);
+        let plan = FilterStart::plan(self.dt)?;
         if let Some(mut gen) = scratch.generator.take() {
             scratch
                 .profiles
@@ -192,12 +192,13 @@ impl Batch {
                                 let inputs = kept_line_inputs(key, || {
                                     LineInputs::new(&lines, Some(dx), wheelbase)
                                 });
-                                resp.start_for_inputs(&inputs, speed, self.dt)
+                                resp.start_for_inputs(&inputs, speed, &plan)
                             } else {
-                                resp.start_for_lines(&lines, Some(dx), speed, wheelbase, self.dt)
+                                resp.start_for_lines(&lines, Some(dx), speed, wheelbase, &plan)
                             };
                             x0[l] = x;
-                            start_filters(&body).map(|f| filters[l] = Some(f))
+                            filters[l] = Some(FilterStart::from_states(body));
+                            Ok(())
                         }
                         Err(e) => Err(e.clone()),
                     };
@@ -221,9 +222,9 @@ impl Batch {
                     .map_err(|e| e.clone())?;
                 // The sine the tyres see (under a footprint: its amplitude times sinc).
                 let sine = seen.of(v).sine().expect("a sine road is seen as a sine");
-                let (x, body) = resp.start_for_sine(sine, speed, v.wheelbase(), self.dt);
+                let (x, body) = resp.start_for_sine(sine, speed, v.wheelbase(), &plan);
                 x0[l] = x;
-                filters[l] = Some(start_filters(&body)?);
+                filters[l] = Some(FilterStart::from_states(body));
             }
         } else if let BatchRoad::Fixed(road @ AnyRoad::Profile(_)) = &self.road {
             // From rest on a measured profile: on the heights under the wheels (see

@@ -17,7 +17,6 @@ use std::sync::{Arc, Mutex};
 use rayon::prelude::*;
 
 use crate::actuator::{Actuator, Hardware};
-use crate::comfort::LineSignals;
 use crate::controller::Controller;
 use crate::dynamics::{Coeffs, N_STATE};
 use crate::error::{check_non_negative, check_positive, Error, Result};

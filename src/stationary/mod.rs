@@ -37,16 +37,16 @@
 //!
 //! Only the road-driven part is made stationary: sensor noise and demands start from rest.
 //!
-//! The `start_for_*` forms also give each line's body accelerations (`i w` times the heave,
-//! pitch and roll rates' amplitudes, summed over the modes in a fixed order so that every
-//! SIMD path gives the same bits), from which the comfort filters start stationary too
+//! The `start_for_*` forms also drive a [`FilterPlan`] (the comfort filters) with each line's
+//! body accelerations (`i w` times the heave, pitch and roll rates' amplitudes) in the same
+//! pass over the lines, so that the filters start stationary too
 //! ([`crate::comfort::stationary`], [`crate::metrics::FilterStart`]).
 
 use nalgebra::DMatrix;
 use rustfft::num_complex::Complex;
 
 use crate::actuator::Actuator;
-use crate::comfort::LineSignals;
+use crate::comfort::stationary::{FilterPlan, FilterStates, PlanLanes, BLOCK};
 use crate::controller::Controller;
 use crate::dynamics::{ACT, CTRL, N_STATE};
 use crate::error::{Error, Result};
@@ -370,19 +370,18 @@ impl StationaryResponse {
         self.state_for(std::iter::once(sine_line(road, wheelbase)), speed)
     }
 
-    /// [`Self::state_for_inputs`], and the body accelerations' lines sampled every `dt` (s):
-    /// heave (m/s^2), pitch and roll (rad/s^2) at the CG, the comfort filters' inputs, from
-    /// which [`crate::metrics::FilterStart::stationary`] starts them stationary too.
+    /// [`Self::state_for_inputs`], and the stationary states of `plan`'s filters driven by
+    /// the body accelerations at the CG (heave m/s^2, pitch and roll rad/s^2, the plan's three
+    /// signals): [`crate::metrics::FilterStart`] starts the comfort filters from them. Per
+    /// channel, per section `(s1, s2)`.
     pub fn start_for_inputs(
         &self,
         inputs: &LineInputs,
         speed: f64,
-        dt: f64,
-    ) -> ([f64; N_STATE], LineSignals) {
-        let mut body = LineSignals::new(3);
-        let x = self.state_and_body(inputs.inputs.iter().copied(), speed, Some((dt, &mut body)));
-        body.pad();
-        (x, body)
+        plan: &FilterPlan,
+    ) -> ([f64; N_STATE], FilterStates) {
+        let (x, f) = self.state_and_filters(inputs.inputs.iter().copied(), speed, Some(plan));
+        (x, f.expect("a plan gives states"))
     }
 
     /// [`Self::start_for_inputs`] straight from the lines.
@@ -392,37 +391,29 @@ impl StationaryResponse {
         grid_dx: Option<f64>,
         speed: f64,
         wheelbase: f64,
-        dt: f64,
-    ) -> ([f64; N_STATE], LineSignals) {
-        let mut body = LineSignals::new(3);
+        plan: &FilterPlan,
+    ) -> ([f64; N_STATE], FilterStates) {
         let lines = line_inputs(lines, grid_dx, wheelbase);
-        let x = self.state_and_body(lines, speed, Some((dt, &mut body)));
-        body.pad();
-        (x, body)
+        let (x, f) = self.state_and_filters(lines, speed, Some(plan));
+        (x, f.expect("a plan gives states"))
     }
 
-    /// [`Self::state_for_sine`] with the body accelerations' line, as
-    /// [`Self::start_for_inputs`].
+    /// [`Self::state_for_sine`] with the filters' states, as [`Self::start_for_inputs`].
     pub fn start_for_sine(
         &self,
         road: &SineRoad,
         speed: f64,
         wheelbase: f64,
-        dt: f64,
-    ) -> ([f64; N_STATE], LineSignals) {
-        let mut body = LineSignals::new(3);
-        let x = self.state_and_body(
-            std::iter::once(sine_line(road, wheelbase)),
-            speed,
-            Some((dt, &mut body)),
-        );
-        body.pad();
-        (x, body)
+        plan: &FilterPlan,
+    ) -> ([f64; N_STATE], FilterStates) {
+        let line = std::iter::once(sine_line(road, wheelbase));
+        let (x, f) = self.state_and_filters(line, speed, Some(plan));
+        (x, f.expect("a plan gives states"))
     }
 
     /// `Re sum (i w I - A)^-1 B u(w)` over lines `(n, corner inputs)` (see the module docs).
     fn state_for(&self, lines: impl Iterator<Item = (f64, [C; 4])>, speed: f64) -> [f64; N_STATE] {
-        self.state_and_body(lines, speed, None)
+        self.state_and_filters(lines, speed, None).0
     }
 
     /// Where the model keeps engine state `i` (None when it is not modelled: at rest).
@@ -430,41 +421,34 @@ impl StationaryResponse {
         self.idx.iter().position(|&k| k == i)
     }
 
-    /// [`Self::state_for`], and with `body = Some((dt, out))` each line's body accelerations
-    /// pushed to `out`: `i w` times the heave, pitch and roll rates' amplitudes.
-    fn state_and_body(
+    /// [`Self::state_for`], and with `plan` its filters' states under each line's body
+    /// accelerations (`i w` times the heave, pitch and roll rates' amplitudes).
+    fn state_and_filters(
         &self,
         lines: impl Iterator<Item = (f64, [C; 4])>,
         speed: f64,
-        mut body: Option<(f64, &mut LineSignals)>,
-    ) -> [f64; N_STATE] {
+        plan: Option<&FilterPlan>,
+    ) -> ([f64; N_STATE], Option<FilterStates>) {
         let n_states = self.a.nrows();
         let two_pi = 2.0 * std::f64::consts::PI;
-        let mut x = vec![C::new(0.0, 0.0); n_states];
+        let zero = C::new(0.0, 0.0);
+        let mut x = vec![zero; n_states];
         let rates = BODY_RATES.map(|i| self.position(i));
-        let with_body = body.is_some();
-        // Adds a line's rate amplitudes `r` as accelerations `i w r` at `theta = w dt`.
-        let mut push = |omega: f64, r: [C; 3]| {
-            if let Some((dt, out)) = body.as_mut() {
-                let jw = C::new(0.0, omega);
-                out.push(omega * *dt, &r.map(|v| jw * v));
-            }
-        };
-        match &self.modal {
+        let filters = match &self.modal {
             Some(m) => {
-                let rows = with_body.then(|| {
+                let rows = plan.is_some().then(|| {
                     rates.map(|p| {
                         (0..n_states)
-                            .map(|k| p.map_or(C::new(0.0, 0.0), |p| m.v[(p, k)]))
+                            .map(|k| p.map_or(zero, |p| m.v[(p, k)]))
                             .collect::<Vec<C>>()
                     })
                 });
-                let q = ModalSum {
+                let (q, filters) = ModalSum {
                     modal: m,
                     lines,
                     speed,
                     rows: rows.as_ref(),
-                    body: &mut push,
+                    plan,
                 }
                 .run_on_best();
                 for (i, xi) in x.iter_mut().enumerate() {
@@ -472,6 +456,7 @@ impl StationaryResponse {
                         *xi += m.v[(i, k)] * q[k];
                     }
                 }
+                filters
             }
             None => {
                 // In Q's coordinates, summed over the lines, then mapped back once.
@@ -479,35 +464,59 @@ impl StationaryResponse {
                     .hess
                     .as_ref()
                     .expect("the direct path has its Hessenberg form");
-                let mut sum = vec![C::new(0.0, 0.0); n_states];
+                let mut sum = vec![zero; n_states];
                 let (mut m, mut y) = (Vec::new(), Vec::new());
+                // The filters take the lines eight at a time, as on the modal path.
+                let mut filters = plan.map(PlanLanes::<f64>::new);
+                let mut block = [(0.0, [(0.0, 0.0); 3]); BLOCK];
+                let mut count = 0;
+                let mut flush = |block: &[(f64, [(f64, f64); 3]); BLOCK], count: usize| {
+                    if let Some(f) = filters.as_mut() {
+                        let omega = std::array::from_fn(|j| block[j].0);
+                        f.start_block(&omega);
+                        for (j, (w, a)) in block.iter().enumerate().take(count) {
+                            f.add(j, *w, a);
+                        }
+                    }
+                };
                 for (n, h) in lines {
                     // a line at an eigenvalue cannot occur in a loop checked asymptotically
                     // stable; if rounding made it singular, the line is left out
                     let omega = two_pi * n * speed;
-                    if hess.add_line(omega, &h, &mut m, &mut y, &mut sum) {
-                        push(
-                            omega,
-                            rates.map(|p| {
-                                p.map_or(C::new(0.0, 0.0), |p| {
-                                    (0..n_states).map(|k| hess.q[(p, k)] * y[k]).sum()
-                                })
-                            }),
-                        );
+                    if hess.add_line(omega, &h, &mut m, &mut y, &mut sum) && plan.is_some() {
+                        let jw = C::new(0.0, omega);
+                        let accel = rates.map(|p| {
+                            let r: C = p.map_or(zero, |p| {
+                                (0..n_states).map(|k| hess.q[(p, k)] * y[k]).sum()
+                            });
+                            let a = jw * r;
+                            (a.re, a.im)
+                        });
+                        block[count] = (omega, accel);
+                        count += 1;
+                        if count == BLOCK {
+                            flush(&block, count);
+                            count = 0;
+                        }
                     }
+                }
+                if count > 0 {
+                    block[count..].fill((0.0, [(0.0, 0.0); 3]));
+                    flush(&block, count);
                 }
                 for (i, xi) in x.iter_mut().enumerate() {
                     for (k, sk) in sum.iter().enumerate() {
                         *xi += hess.q[(i, k)] * sk;
                     }
                 }
+                filters.map(|f| f.finish())
             }
-        }
+        };
         let mut out = [0.0; N_STATE];
         for (k, &i) in self.idx.iter().enumerate() {
             out[i] = x[k].re;
         }
-        out
+        (out, filters)
     }
 }
 
@@ -576,165 +585,158 @@ impl LineInputs {
 }
 
 /// `q_k = sum over lines of (sum_c (H_kc + i w R_kc) h_c) / (i w - lambda_k)`, the modal
-/// coordinates of the stationary state, one SIMD vector of modes at a time on the active path
-/// ([`crate::simd`]). Each lane performs the very sequence of IEEE operations `num_complex`
-/// performs for `(wh + jw * wr) * h`, `num +=` and `num / (jw - lambda)` (products by the zero
-/// real part of `jw` included), so the sums are bit-identical to the complex-number loop they
-/// replace (tested against it on every path).
+/// coordinates of the stationary state, eight lines at a time on the active path
+/// ([`crate::simd`]), the lines in lanes. Each lane performs the very sequence of IEEE
+/// operations `num_complex` performs for `(wh + jw * wr) * h`, `num +=` and `num / (jw -
+/// lambda)` (products by the zero real part of `jw` included); line `j` of each block of eight
+/// adds to virtual lane `j` whatever the lane width, and the eight are added in order at the
+/// end, so the sums are the same bits on every path (tested against the complex-number loop
+/// summed in that order).
 ///
-/// With `rows` (per body rate, its row of `V`, one entry per mode), each line's rate
-/// amplitudes `sum_k V_rk q_k(line)` go to `body` too, summed over the modes in eight fixed
-/// virtual lanes (mode `k` in lane `k mod 8`, the lanes added in order), so that they are the
-/// same bits on every path.
-struct ModalSum<'a, 'b, I> {
+/// With `plan`, each line's body accelerations (`i w sum_k V_rk q_k(line)` for the heave,
+/// pitch and roll rates, `rows` holding those rows of `V`) drive the plan's filters in the same
+/// pass ([`crate::comfort::stationary`]): their stationary states come out beside `q`.
+struct ModalSum<'a, I> {
     modal: &'a Modal,
     lines: I,
     speed: f64,
     rows: Option<&'a [Vec<C>; 3]>,
-    body: &'b mut dyn FnMut(f64, [C; 3]),
+    plan: Option<&'a FilterPlan>,
 }
 
-impl<I: Iterator<Item = (f64, [C; 4])>> ModalSum<'_, '_, I> {
-    fn run_on_best(self) -> Vec<C> {
+/// What [`ModalSum`] gives: `q` per mode, and the plan's states (per channel, per section).
+type ModalOut = (Vec<C>, Option<FilterStates>);
+
+impl<I: Iterator<Item = (f64, [C; 4])>> ModalSum<'_, I> {
+    fn run_on_best(self) -> ModalOut {
         self.run_on(crate::simd::active_or_baseline())
     }
 
-    fn run_on(self, s: crate::simd::Simd) -> Vec<C> {
-        use crate::lanes::Real;
-        use crate::simd::Simd;
-        match s {
-            #[cfg(target_arch = "x86_64")]
-            Simd::Avx512 if s.supported() => {
-                crate::simd::Avx512x8::enter(ModalLanes::<crate::simd::Avx512x8, _>(self, []))
-            }
-            #[cfg(target_arch = "x86_64")]
-            Simd::Avx2 if s.supported() => {
-                crate::simd::Avx2x4::enter(ModalLanes::<crate::simd::Avx2x4, _>(self, []))
-            }
-            _ => crate::lanes::f64x2::enter(ModalLanes::<crate::lanes::f64x2, _>(self, [])),
-        }
+    fn run_on(self, s: crate::simd::Simd) -> ModalOut {
+        crate::simd::on_lanes(s, self)
     }
 }
 
-/// [`ModalSum`] on lanes `T`, one mode per lane.
-struct ModalLanes<'a, 'b, T, I>(ModalSum<'a, 'b, I>, [T; 0]);
-
-impl<T, I> crate::simd::Task for ModalLanes<'_, '_, T, I>
-where
-    T: crate::lanes::Real + std::ops::Div<Output = T>,
-    I: Iterator<Item = (f64, [C; 4])>,
-{
-    type Output = Vec<C>;
+impl<I: Iterator<Item = (f64, [C; 4])>> crate::simd::LaneTask for ModalSum<'_, I> {
+    type Output = ModalOut;
     #[inline(always)]
-    fn run(self) -> Vec<C> {
+    fn run<T: crate::lanes::Real>(self) -> ModalOut {
         let ModalSum {
             modal: m,
-            lines,
+            mut lines,
             speed,
             rows,
-            body,
-        } = self.0;
+            plan,
+        } = self;
         let n = m.lambda.len();
-        struct Chunk<T> {
+        let w_lanes = T::LANES;
+        let slots = BLOCK / w_lanes;
+        let zero = T::splat(0.0);
+        struct Mode<T> {
             whr: [T; 4],
             whi: [T; 4],
             wrr: [T; 4],
             wri: [T; 4],
             lr: T,
             li: T,
-            /// The body rates' rows of V (zero without `rows`).
+            /// The body rates' entries of V (zero without `rows`).
             vr: [T; 3],
             vi: [T; 3],
         }
-        let w_lanes = T::LANES;
-        let chunks: Vec<Chunk<T>> = (0..n.div_ceil(w_lanes))
-            .map(|b| {
-                let at = |j: usize| (w_lanes * b + j < n).then_some(w_lanes * b + j);
-                let col = |f: &dyn Fn(usize) -> f64| T::from_fn(|j| at(j).map_or(0.0, f));
-                let corner = |f: &dyn Fn(usize, usize) -> f64| -> [T; 4] {
-                    let mut out = [T::splat(0.0); 4];
-                    for (c, o) in out.iter_mut().enumerate() {
-                        *o = col(&|k| f(k, c));
-                    }
-                    out
-                };
-                Chunk {
-                    whr: corner(&|k, c| m.height[k][c].re),
-                    whi: corner(&|k, c| m.height[k][c].im),
-                    wrr: corner(&|k, c| m.rate[k][c].re),
-                    wri: corner(&|k, c| m.rate[k][c].im),
-                    // Padding modes get lambda = -1 (a finite quotient, never read).
-                    lr: T::from_fn(|j| at(j).map_or(-1.0, |k| m.lambda[k].re)),
-                    li: col(&|k| m.lambda[k].im),
-                    vr: [0, 1, 2].map(|r| col(&|k| rows.map_or(0.0, |v| v[r][k].re))),
-                    vi: [0, 1, 2].map(|r| col(&|k| rows.map_or(0.0, |v| v[r][k].im))),
-                }
+        let modes: Vec<Mode<T>> = (0..n)
+            .map(|k| Mode {
+                whr: m.height[k].map(|v| T::splat(v.re)),
+                whi: m.height[k].map(|v| T::splat(v.im)),
+                wrr: m.rate[k].map(|v| T::splat(v.re)),
+                wri: m.rate[k].map(|v| T::splat(v.im)),
+                lr: T::splat(m.lambda[k].re),
+                li: T::splat(m.lambda[k].im),
+                vr: [0, 1, 2].map(|r| T::splat(rows.map_or(0.0, |v| v[r][k].re))),
+                vi: [0, 1, 2].map(|r| T::splat(rows.map_or(0.0, |v| v[r][k].im))),
             })
             .collect();
-        let zero = T::splat(0.0);
-        let mut q: Vec<(T, T)> = vec![(zero, zero); chunks.len()];
+        // q[k * slots + slot]: mode k's sums of the lines in the slot's lanes
+        let mut q: Vec<(T, T)> = vec![(zero, zero); n * slots];
+        let mut filters = plan.map(PlanLanes::<T>::new);
         let two_pi = 2.0 * std::f64::consts::PI;
-        // The body rates' per-line sums, slot `b % slots` for chunk b (virtual lane k mod 8).
-        let slots = 8 / w_lanes;
-        let mut rate = vec![[(zero, zero); 3]; slots];
-        for (wn, h) in lines {
-            let omega = two_pi * wn * speed;
-            let w = T::splat(omega);
-            let (hr, hi): ([T; 4], [T; 4]) = (
-                [0, 1, 2, 3].map(|c| T::splat(h[c].re)),
-                [0, 1, 2, 3].map(|c| T::splat(h[c].im)),
-            );
-            rate.fill([(zero, zero); 3]);
-            for (b, (ch, (qr, qi))) in chunks.iter().zip(q.iter_mut()).enumerate() {
-                let (mut nr, mut ni) = (zero, zero);
-                for c in 0..4 {
-                    // jw * wr: (0 wr.re - w wr.im, 0 wr.im + w wr.re)
-                    let pr = zero * ch.wrr[c] - w * ch.wri[c];
-                    let pi = zero * ch.wri[c] + w * ch.wrr[c];
-                    let (tr, ti) = (ch.whr[c] + pr, ch.whi[c] + pi);
-                    nr = nr + (tr * hr[c] - ti * hi[c]);
-                    ni = ni + (tr * hi[c] + ti * hr[c]);
+        let silent = (0.0, [C::new(0.0, 0.0); 4]);
+        loop {
+            let mut block = [silent; BLOCK];
+            let mut count = 0;
+            for (slot, line) in block.iter_mut().zip(lines.by_ref()) {
+                *slot = line;
+                count += 1;
+            }
+            if count == 0 {
+                break;
+            }
+            // A silent line (h = 0 at w = 0) adds exactly 0 (lambda is never 0).
+            let omega: [f64; BLOCK] = std::array::from_fn(|j| {
+                if j < count {
+                    two_pi * block[j].0 * speed
+                } else {
+                    0.0
                 }
-                // num / (jw - lambda), as num_complex divides
-                let (dr, di) = (zero - ch.lr, w - ch.li);
-                let norm = dr * dr + di * di;
-                let re = nr * dr + ni * di;
-                let im = ni * dr - nr * di;
-                let (tr, ti) = (re / norm, im / norm);
-                *qr = *qr + tr;
-                *qi = *qi + ti;
-                if rows.is_some() {
-                    let slot = &mut rate[b % slots];
-                    for r in 0..3 {
-                        let (vr, vi) = (ch.vr[r], ch.vi[r]);
-                        slot[r].0 = slot[r].0 + (vr * tr - vi * ti);
-                        slot[r].1 = slot[r].1 + (vr * ti + vi * tr);
+            });
+            if let Some(f) = filters.as_mut() {
+                f.start_block(&omega);
+            }
+            for sub in 0..slots {
+                let at = |l: usize| &block[sub * w_lanes + l];
+                let w = T::from_fn(|l| omega[sub * w_lanes + l]);
+                let hr: [T; 4] = std::array::from_fn(|c| T::from_fn(|l| at(l).1[c].re));
+                let hi: [T; 4] = std::array::from_fn(|c| T::from_fn(|l| at(l).1[c].im));
+                let mut rate = [(zero, zero); 3];
+                for (k, md) in modes.iter().enumerate() {
+                    let (mut nr, mut ni) = (zero, zero);
+                    for c in 0..4 {
+                        // jw * wr: (0 wr.re - w wr.im, 0 wr.im + w wr.re)
+                        let pr = zero * md.wrr[c] - w * md.wri[c];
+                        let pi = zero * md.wri[c] + w * md.wrr[c];
+                        let (tr, ti) = (md.whr[c] + pr, md.whi[c] + pi);
+                        nr = nr + (tr * hr[c] - ti * hi[c]);
+                        ni = ni + (tr * hi[c] + ti * hr[c]);
                     }
+                    // num / (jw - lambda), as num_complex divides
+                    let (dr, di) = (zero - md.lr, w - md.li);
+                    let norm = dr * dr + di * di;
+                    let tr = (nr * dr + ni * di) / norm;
+                    let ti = (ni * dr - nr * di) / norm;
+                    let qk = &mut q[k * slots + sub];
+                    *qk = (qk.0 + tr, qk.1 + ti);
+                    if filters.is_some() {
+                        for (r, acc) in rate.iter_mut().enumerate() {
+                            let (vr, vi) = (md.vr[r], md.vi[r]);
+                            *acc = (acc.0 + (vr * tr - vi * ti), acc.1 + (vr * ti + vi * tr));
+                        }
+                    }
+                }
+                if let Some(f) = filters.as_mut() {
+                    // the accelerations: i w times the rates
+                    let accel = rate.map(|(re, im)| (zero - w * im, w * re));
+                    f.add(sub, w, &accel);
                 }
             }
-            if rows.is_some() {
-                let amplitude = [0, 1, 2].map(|r| {
-                    let (mut re, mut im) = ([0.0; 8], [0.0; 8]);
-                    for (slot, v) in rate.iter().enumerate() {
-                        v[r].0.store(&mut re[slot * w_lanes..]);
-                        v[r].1.store(&mut im[slot * w_lanes..]);
-                    }
-                    let mut sum = C::new(0.0, 0.0);
-                    for v in 0..8 {
-                        sum.re += re[v];
-                        sum.im += im[v];
-                    }
-                    sum
-                });
-                body(omega, amplitude);
+            if count < BLOCK {
+                break;
             }
         }
-        (0..n)
+        let q = (0..n)
             .map(|k| {
-                let (re, im) = q[k / w_lanes];
-                C::new(re.lane(k % w_lanes), im.lane(k % w_lanes))
+                let (mut re, mut im) = ([0.0; BLOCK], [0.0; BLOCK]);
+                for slot in 0..slots {
+                    q[k * slots + slot].0.store(&mut re[slot * w_lanes..]);
+                    q[k * slots + slot].1.store(&mut im[slot * w_lanes..]);
+                }
+                let mut sum = C::new(0.0, 0.0);
+                for v in 0..BLOCK {
+                    sum.re += re[v];
+                    sum.im += im[v];
+                }
+                sum
             })
-            .collect()
+            .collect();
+        (q, filters.map(|f| f.finish()))
     }
 }
 
@@ -746,22 +748,26 @@ fn modal_sum_complex(
     corners: impl Fn(f64, C, C) -> [C; 4],
     speed: f64,
 ) -> Vec<C> {
+    // Line j of each block of eight in its own partial sum, the eight added in order at the
+    // end: the order ModalSum adds in.
     let two_pi = 2.0 * std::f64::consts::PI;
-    let mut q = vec![C::new(0.0, 0.0); m.lambda.len()];
-    for (n, zl, zr) in lines {
+    let mut part = vec![[C::new(0.0, 0.0); BLOCK]; m.lambda.len()];
+    for (i, (n, zl, zr)) in lines.enumerate() {
         let omega = two_pi * n * speed;
         let jw = C::new(0.0, omega);
         let h = corners(n, zl, zr);
-        for k in 0..q.len() {
+        for (k, pk) in part.iter_mut().enumerate() {
             let (wh, wr) = (&m.height[k], &m.rate[k]);
             let mut num = C::new(0.0, 0.0);
             for c in 0..4 {
                 num += (wh[c] + jw * wr[c]) * h[c];
             }
-            q[k] += num / (jw - m.lambda[k]);
+            pk[i % BLOCK] += num / (jw - m.lambda[k]);
         }
     }
-    q
+    part.iter()
+        .map(|p| p.iter().fold(C::new(0.0, 0.0), |s, v| s + v))
+        .collect()
 }
 
 #[cfg(test)]
@@ -819,9 +825,10 @@ mod tests {
                     lines: it().map(|(n, zl, zr)| (n, corners(n, zl, zr))),
                     speed: 20.0,
                     rows: None,
-                    body: &mut |_, _| {},
+                    plan: None,
                 }
-                .run_on(s);
+                .run_on(s)
+                .0;
                 assert_eq!(got.len(), want.len());
                 for (g, w) in got.iter().zip(&want) {
                     assert_eq!(g.re.to_bits(), w.re.to_bits(), "{}", s.name());
@@ -858,6 +865,20 @@ mod tests {
             let scale = want.iter().map(|v| v * v).sum::<f64>().sqrt();
             for i in 0..N_STATE {
                 assert!((got[i] - want[i]).abs() <= 1e-9 * scale, "state {i}");
+            }
+            // The comfort filters' starts: the body accelerations from the modes (V's rows)
+            // against those from each line's direct solve (Q's rows), 1e-9 of each channel.
+            let plan = crate::metrics::FilterStart::plan(1e-3).unwrap();
+            let dx = Some(road.grid_dx());
+            let (x, got) = resp.start_for_lines(&lines, dx, 20.0, car.wheelbase(), &plan);
+            assert_eq!(x, resp.state_for_lines(&lines, dx, 20.0, car.wheelbase()));
+            let (_, want) = direct.start_for_lines(&lines, dx, 20.0, car.wheelbase(), &plan);
+            for (g, w) in got.iter().zip(&want) {
+                let scale = w.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
+                assert!(scale > 0.0);
+                for (a, b) in g.iter().flatten().zip(w.iter().flatten()) {
+                    assert!((a - b).abs() <= 1e-9 * scale, "{g:?} vs {w:?}");
+                }
             }
         }
     }
@@ -985,9 +1006,10 @@ mod timing {
                 lines: it().map(|(n, zl, zr)| (n, corners(n, zl, zr))),
                 speed: 20.0,
                 rows: None,
-                body: &mut |_, _| {},
+                plan: None,
             }
-            .run_on_best();
+            .run_on_best()
+            .0;
             t_vec += t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
             let b = modal_sum_complex(m, it(), corners, 20.0);
