@@ -232,8 +232,7 @@ def _seat(body_accel: np.ndarray, seat) -> np.ndarray:
     return body_accel[..., 0] - seat[0] * body_accel[..., 1] + seat[1] * body_accel[..., 2]
 
 
-@pytest.fixture(scope="module")
-def iso_batch():
+def _iso_batch(start=None):
     seat = (0.55, -0.3)
     return damperx.batch(
         damperx.Vehicle(csf=1500.0, csr=1500.0, ct=100.0),
@@ -245,28 +244,21 @@ def iso_batch():
         warmup=0.75,
         seat=seat,
         record=["seat_accel", "body_accel"],
+        start=start,
         progress=False,
     ), seat
+
+
+@pytest.fixture(scope="module")
+def iso_batch():
+    return _iso_batch()
 
 
 @pytest.fixture(scope="module")
 def iso_batch_rest():
     # from rest, where the streamed filters start as iso2631.apply's do (started stationary
     # they start in their stationary state: tests/python/test_warmup.py)
-    seat = (0.55, -0.3)
-    return damperx.batch(
-        damperx.Vehicle(csf=1500.0, csr=1500.0, ct=100.0),
-        damperx.PD(20.0, 5.0),
-        damperx.ISO8608Road("C"),
-        n_roads=4,
-        seed=11,
-        duration=4.0,
-        warmup=0.75,
-        seat=seat,
-        record=["seat_accel", "body_accel"],
-        start="rest",
-        progress=False,
-    ), seat
+    return _iso_batch("rest")
 
 
 @pytest.mark.filterwarnings("ignore::damperx.NonStationaryWarning")  # arithmetic is tested
