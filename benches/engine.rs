@@ -9,9 +9,9 @@ use std::hint::black_box;
 use std::sync::Arc;
 
 use damperx::controller::lti::{Lti, Matrix};
-use damperx::dynamics::{Coeffs, Inputs, N_STATE};
-use damperx::integrator::rk4_step;
-use damperx::lanes::f64x8;
+use damperx::march::dynamics::{Coeffs, Inputs, N_STATE};
+use damperx::march::integrator::rk4_step;
+use damperx::simd::f64x8;
 use damperx::{simulate, AnyRoad, Controller, Lmfc, SineRoad, Timing, Vehicle};
 
 fn bench_step(c: &mut Criterion) {
@@ -93,7 +93,7 @@ fn bench_eval_lanes(c: &mut Criterion) {
                 let x = black_box(x0);
                 let (mut dx, mut f) = (
                     [f64x8::splat(0.0); N_STATE],
-                    damperx::dynamics::CornerForces::zero(),
+                    damperx::march::dynamics::CornerForces::zero(),
                 );
                 p.eval_into(&x, &w, &mut dx, &mut f);
                 black_box((dx, f))

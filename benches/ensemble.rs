@@ -8,14 +8,16 @@
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
 
-use damperx::dynamics::{Coeffs, N_STATE};
-use damperx::integrator::{LaneRun, Observer, Sample};
-use damperx::lanes::{f64x2, Real};
-use damperx::metrics::{LaneMetrics, MetricSettings, DEFAULT_SEAT, G};
+use damperx::march::dynamics::{Coeffs, N_STATE};
+use damperx::march::integrator::LaneRun;
+use damperx::march::metrics::{LaneMetrics, MetricSettings, DEFAULT_SEAT};
+use damperx::march::observe::{Observer, Sample};
 use damperx::road::iso8608::{
     Coherence, Iso8608, Iso8608Generator, RandomRoad, RoadClass, RoadLines, TwoTrackProfile,
     DEFAULT_ROAD_LENGTH,
 };
+use damperx::simd::{f64x2, Real};
+use damperx::vehicle::G;
 use damperx::{Controller, Lmfc, Vehicle};
 
 const STEPS: usize = 2000;

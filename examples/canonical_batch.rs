@@ -53,7 +53,7 @@ fn main() {
         dt: 1e-3,
         warmup: 1.0,
         start: Start::Auto,
-        seat: damperx::metrics::DEFAULT_SEAT,
+        seat: damperx::march::metrics::DEFAULT_SEAT,
         record: vec![],
         decimate: 1,
         lanes,

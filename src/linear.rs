@@ -13,8 +13,8 @@ use nalgebra::{Complex, DMatrix};
 
 use crate::actuator::Actuator;
 use crate::controller::Controller;
-use crate::dynamics::{Coeffs, Inputs, ACT, CTRL, N_ACT, N_STATE};
 use crate::error::{Error, Result};
+use crate::march::dynamics::{Coeffs, Inputs, ACT, CTRL, N_ACT, N_STATE};
 use crate::vehicle::{Vehicle, N_PLANT};
 
 /// Number of exogenous inputs of [`StateSpace`]: road heights (4), road velocities (4),

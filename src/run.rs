@@ -2,12 +2,13 @@
 
 use crate::actuator::{Actuator, Hardware};
 use crate::controller::{Controller, Reference};
-use crate::dynamics::{Coeffs, ACT, CTRL, N_STATE};
 use crate::error::{check_positive, Error, Result};
-use crate::integrator::{LaneRun, NoiseSpec, Observer, Sample};
-use crate::lanes::Real;
 use crate::linear::{check_bump_stop_step, check_step, static_rest};
+use crate::march::dynamics::{Coeffs, ACT, CTRL, N_STATE};
+use crate::march::integrator::{LaneRun, NoiseSpec};
+use crate::march::observe::{Observer, Sample};
 use crate::road::{check_resolved, AnyRoad, LaneRoad, Road, SeenRoad};
+use crate::simd::Real;
 use crate::stationary::StationaryResponse;
 use crate::vehicle::{Vehicle, N_PLANT};
 
@@ -118,8 +119,8 @@ pub struct Traces {
     pub controller_states: Vec<f64>,
     /// Where a batch road's comfort filters started (`None`: at rest), so that its
     /// `body_accel` gives its streamed comfort columns again
-    /// ([`crate::metrics::comfort_of_accels`]).
-    pub filter_start: Option<crate::metrics::FilterStart>,
+    /// ([`crate::march::metrics::comfort_of_accels`]).
+    pub filter_start: Option<crate::march::metrics::FilterStart>,
 }
 
 impl Traces {

@@ -39,6 +39,9 @@ use crate::error::{check_non_negative, check_positive, Error, Result};
 /// Number of plant states: heave, pitch, roll and four wheels, each with its rate.
 pub const N_PLANT: usize = 14;
 
+/// Gravity used for static wheel loads, m/s^2.
+pub const G: f64 = 9.80665;
+
 /// Indices into the 14-state plant vector, in MODEL.md's order.
 pub mod idx {
     pub const HEAVE: usize = 0;

@@ -7,8 +7,8 @@ mod model_md;
 use model_md::{model_matrices, table2, Law};
 
 use damperx::controller::{Controller, Lmfc, Pd};
-use damperx::dynamics::{Coeffs, Inputs, N_STATE};
 use damperx::linear::{state_space, N_INPUT};
+use damperx::march::dynamics::{Coeffs, Inputs, N_STATE};
 use damperx::vehicle::PerAxle;
 use damperx::Vehicle;
 use nalgebra::DMatrix;

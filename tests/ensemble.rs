@@ -9,7 +9,7 @@ mod common;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 
 use damperx::ensemble::{run_on_threads, Batch, BatchOutput, BatchRoad, Quantity};
-use damperx::metrics::{metric_names, N_METRICS};
+use damperx::march::metrics::{metric_names, N_METRICS};
 use damperx::road::iso8608::{RoadClass, DEFAULT_ROAD_LENGTH};
 use damperx::{AnyRoad, Error, ProfileRoad};
 

@@ -17,8 +17,8 @@ use std::sync::atomic::{AtomicBool, AtomicUsize};
 
 use damperx::actuator::{Actuator, Hardware, SemiActive};
 use damperx::damper::Damper;
-use damperx::dynamics::{Coeffs, Inputs, ACT, N_STATE};
 use damperx::ensemble::Batch;
+use damperx::march::dynamics::{Coeffs, Inputs, ACT, N_STATE};
 use damperx::road::iso8608::{RoadClass, DEFAULT_ROAD_LENGTH};
 use damperx::road::Road;
 use damperx::{AnyRoad, BumpRoad, Controller, Pd, SineRoad, Timing, Vehicle};
@@ -77,7 +77,7 @@ fn a_linear_table_is_the_linear_damper_to_the_bit() {
             .unwrap()
             .metrics
     };
-    let bits = |m: Vec<[f64; damperx::metrics::N_METRICS]>| -> Vec<u64> {
+    let bits = |m: Vec<[f64; damperx::march::metrics::N_METRICS]>| -> Vec<u64> {
         m.iter().flatten().map(|v| v.to_bits()).collect()
     };
     assert_eq!(

@@ -5,11 +5,11 @@
 //! one-lane kernel of each car alone (a lane of eight different cars must give each car's own
 //! bits), the scalar comparisons behind the lane selects, and the linear loop of the paper car.
 
-use damperx::dynamics::{Coeffs, Inputs, N_STATE};
-use damperx::lanes::{f64x2, f64x4, f64x8, Real};
 use damperx::linear::state_space;
-use damperx::metrics::G;
+use damperx::march::dynamics::{Coeffs, Inputs, N_STATE};
+use damperx::simd::{f64x2, f64x4, f64x8, Real};
 use damperx::vehicle::TyreModel;
+use damperx::vehicle::G;
 use damperx::{Controller, Lmfc, Vehicle};
 
 /// A small deterministic generator (xorshift64*) of values in [-1, 1).

@@ -224,7 +224,7 @@ fn batch(controllers: Vec<Controller>, n_roads: usize) -> Batch {
         dt: 1e-3,
         warmup: 0.5,
         start: Start::Rest,
-        seat: damperx::metrics::DEFAULT_SEAT,
+        seat: damperx::march::metrics::DEFAULT_SEAT,
         record: vec![],
         decimate: 1,
         lanes: 4,
@@ -362,7 +362,7 @@ fn batch_metrics_match_and_lanes_may_mix() {
         b.run(&AtomicUsize::new(0), &AtomicBool::new(false))
             .unwrap()
     };
-    let names = damperx::metrics::metric_names();
+    let names = damperx::march::metrics::metric_names();
     let converted = |c: &Controller| Controller::Lti(Arc::new(c.to_lti(&car).unwrap()));
     let pd = Controller::Pd(Pd::new(20.0, 5.0).unwrap());
     let sky = Controller::Skyhook { c_sky: 2500.0 };

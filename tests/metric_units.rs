@@ -2,7 +2,7 @@
 //! in the unit table fails here (and in the Python suite) instead of reaching users unlabelled.
 //! The spot checks compare with the quantities' definitions in MODEL.md.
 
-use damperx::metrics::{metric_names, metric_unit};
+use damperx::march::metrics::{metric_names, metric_unit};
 
 #[test]
 fn every_metric_column_has_a_unit() {

@@ -1,4 +1,4 @@
-//! The streamed metrics of `src/metrics.rs` against their definitions evaluated here on the
+//! The streamed metrics of `src/march/metrics.rs` against their definitions evaluated here on the
 //! full traces of the same run (`Batch::replay`): the window (samples from `warmup_steps` on),
 //! r.m.s. and peaks of the body states and accelerations, the suspension travel and dynamic
 //! tyre load recomputed from the states by MODEL.md's formulas
@@ -9,8 +9,9 @@
 
 use damperx::comfort::{Weighting, WeightingFilter};
 use damperx::ensemble::{Batch, BatchRoad};
-use damperx::metrics::{metric_names, G};
+use damperx::march::metrics::metric_names;
 use damperx::stationary::Start;
+use damperx::vehicle::G;
 use damperx::{AnyRoad, BumpRoad, Controller, Lmfc, Vehicle};
 
 fn rms(v: &[f64]) -> f64 {

@@ -157,7 +157,7 @@ fn one_step_is_the_fourth_order_taylor_polynomial() {
     // Classical RK4 on dx = lambda x advances by exactly R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24,
     // z = lambda h (its stability function, from the Butcher tableau): checked to rounding for
     // real and oscillatory z, the latter as a 2-state rotation dx = [[0, w], [-w, 0]] x.
-    use damperx::integrator::rk4_step;
+    use damperx::march::integrator::rk4_step;
     for z in [-2.5, -1.0, -0.1, 0.3, 1.0] {
         let lambda = 7.0;
         let h = z / lambda;

@@ -13,7 +13,7 @@ use std::sync::Mutex;
 
 use damperx::actuator::Actuator;
 use damperx::ensemble::{release_buffers, reuse_counts, Batch, Reuse};
-use damperx::metrics::N_METRICS;
+use damperx::march::metrics::N_METRICS;
 use damperx::road::iso8608::RoadClass;
 use damperx::stationary::Start;
 

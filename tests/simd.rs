@@ -131,7 +131,7 @@ fn the_case_with_everything_exercises_the_selects() {
     // compares with: the physics that must happen for the selects to matter (flights, stops
     // and saturation are counted, so the kernel took both sides of its comparisons)
     let out = with_simd(Simd::best(), || run(&everything())).unwrap();
-    let names = damperx::metrics::metric_names();
+    let names = damperx::march::metrics::metric_names();
     let total = |prefix: &str| -> f64 {
         names
             .iter()

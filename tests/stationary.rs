@@ -41,9 +41,9 @@ use std::sync::Arc;
 
 use damperx::actuator::{Actuator, Hardware};
 use damperx::controller::lti::{Lti, Matrix};
-use damperx::dynamics::{ACT, CTRL, N_STATE};
 use damperx::ensemble::{Batch, BatchRoad};
 use damperx::linear::{active_states, state_space_with, StateSpace, N_INPUT};
+use damperx::march::dynamics::{ACT, CTRL, N_STATE};
 use damperx::road::iso8608::{
     Coherence, Iso8608, Iso8608Generator, RandomRoad, RoadClass, RoadLines, TwoTrackProfile,
     DEFAULT_ROAD_LENGTH,
@@ -562,7 +562,7 @@ fn assert_batch_starts(case: &Case, car: &Vehicle, actuator: &Actuator, starts: 
         dt: 1e-3,
         warmup: 0.0,
         start: Start::Auto,
-        seat: damperx::metrics::DEFAULT_SEAT,
+        seat: damperx::march::metrics::DEFAULT_SEAT,
         record: vec![],
         decimate: 1,
         lanes: 8,

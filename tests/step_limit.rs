@@ -9,8 +9,8 @@
 mod model_md;
 
 use damperx::actuator::Actuator;
-use damperx::integrator::rk4_step;
 use damperx::linear::check_step;
+use damperx::march::integrator::rk4_step;
 use damperx::{Controller, Error, Lmfc, Pd, Vehicle};
 use nalgebra::{Complex, DMatrix};
 

@@ -4,7 +4,9 @@
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
 
-use damperx::{ensemble::BatchRoad, integrator::Divergence, metrics, road::iso8608 as iso, Error};
+use damperx::{
+    ensemble::BatchRoad, march::integrator::Divergence, march::metrics, road::iso8608 as iso, Error,
+};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

@@ -4,7 +4,8 @@
 use damperx::{
     comfort::{self, Weighting},
     error::{check_non_negative, check_positive},
-    metrics, Error,
+    march::metrics,
+    Error,
 };
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;

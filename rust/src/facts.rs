@@ -6,7 +6,9 @@ use damperx::{
     actuator::SensorNoise,
     comfort::{self, Weighting},
     ensemble::{self, Quantity},
-    linear, metrics, road,
+    linear,
+    march::metrics,
+    road,
     road::iso8608 as iso,
     vehicle::{self, TyreModel},
 };

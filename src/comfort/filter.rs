@@ -279,7 +279,7 @@ impl WeightingFilter {
         self.sections.iter().map(|s| (s.b, s.a))
     }
 
-    /// Sets each section's `(s1, s2)` state (e.g. [`Self::stationary_states`]).
+    /// Sets each section's `(s1, s2)` state (e.g. from [`crate::comfort::stationary`]).
     ///
     /// Panics unless `states` has one entry per section.
     pub fn set_states(&mut self, states: &[[f64; 2]]) {
@@ -330,7 +330,7 @@ pub struct LaneFilter<T, const S: usize> {
     s2: [T; S],
 }
 
-impl<T: crate::lanes::Real, const S: usize> LaneFilter<T, S> {
+impl<T: crate::simd::Real, const S: usize> LaneFilter<T, S> {
     /// Copies the sections of `f`; `None` when `f` does not have exactly `S` sections.
     pub fn from_filter(f: &WeightingFilter) -> Option<Self> {
         if f.sections.len() != S {
@@ -345,7 +345,7 @@ impl<T: crate::lanes::Real, const S: usize> LaneFilter<T, S> {
     }
 
     /// Starts lane `l` in `states[l]` (one `(s1, s2)` per section, e.g.
-    /// [`WeightingFilter::stationary_states`]); lanes beyond `states` stay at rest.
+    /// from [`crate::comfort::stationary`]); lanes beyond `states` stay at rest.
     pub fn with_states(mut self, states: &[&[[f64; 2]]]) -> Self {
         let at = |l: usize, i: usize, j: usize| states.get(l).map_or(0.0, |s| s[i][j]);
         for i in 0..S {
@@ -381,7 +381,7 @@ impl WeightingFilter {
 mod tests {
     use super::*;
     use crate::error::invalid_name;
-    use crate::lanes::{f64x4, Real};
+    use crate::simd::{f64x4, Real};
 
     fn rel(a: f64, b: f64) -> f64 {
         (a - b).abs() / b.abs()

@@ -9,7 +9,7 @@
 //! `a_v` (naming `a_v`); [`vibration_total_value`] does not validate (NaN in, NaN out).
 
 use crate::error::{check_non_negative, Result};
-use crate::lanes::LaneCompSum;
+use crate::simd::LaneCompSum;
 
 /// ISO 2631-1 (Table 1 / 8.2.3) multiplying factor for roll (rotation about x) at the seat
 /// surface, applied to the `We`-weighted angular acceleration (rad/s^2), giving m/s^2. Unit m/rad.

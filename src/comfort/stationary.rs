@@ -26,11 +26,11 @@
 //! Contracts: the result is the same bits on every SIMD path ([`crate::simd`]) and lane width:
 //! lines come in blocks of eight, line `j` of a block adds to "virtual lane" `j` whatever the
 //! width, and the eight virtual lanes are added in one fixed order at the end; the angle's
-//! cosine and sine come from add, sub and mul alone ([`cos_sin`]). Tested against the
+//! cosine and sine come from add, sub and mul alone (`cos_sin`). Tested against the
 //! recursions written with complex numbers and against a filter run for 200 s from rest.
 
 use super::filter::WeightingFilter;
-use crate::lanes::Real;
+use crate::simd::Real;
 
 /// Lines per block: the widest lane width, the number of virtual lanes.
 pub const BLOCK: usize = 8;

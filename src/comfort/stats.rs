@@ -6,7 +6,7 @@
 //! numbers ISO 2631-1 judges by. Units: accelerations in m/s^2 (what the filter gives), `dt`
 //! and durations in s, VDV in m/s^1.75, MSDV in m/s^1.5.
 //!
-//! Contracts: O(1) work per sample; every sum compensated (`crate::lanes::LaneCompSum`); the
+//! Contracts: O(1) work per sample; every sum compensated (`crate::simd::LaneCompSum`); the
 //! scalar [`VibrationStats`] is a lane of one of [`LaneVibrationStats`], so a batch's comfort
 //! columns equal [`metrics_of_signal`] on the same weighted samples bit for bit; a NaN sample
 //! makes the sums NaN (it is not skipped); `dt` must be finite, > 0 and >= 1e-7 s (error naming
@@ -15,7 +15,7 @@
 use super::filter::WeightingFilter;
 use super::weighting::Weighting;
 use crate::error::{check_positive, Error, Result};
-use crate::lanes::{LaneCompSum, Real};
+use crate::simd::{LaneCompSum, Real};
 
 /// The ISO 2631-1 metrics of one weighted record (see [`VibrationStats`] for the definitions).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -271,7 +271,7 @@ pub fn metrics_of_signal(signal: &[f64], dt: f64, w: Weighting) -> Result<Comfor
 mod tests {
     use super::*;
     use crate::error::invalid_name;
-    use crate::lanes::f64x4;
+    use crate::simd::f64x4;
     use std::f64::consts::PI;
 
     fn rel(a: f64, b: f64) -> f64 {

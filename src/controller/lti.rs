@@ -7,7 +7,7 @@
 //! ```
 //! `y` is the list of [`Measurement`]s the user names. The states start at zero (or at the
 //! loop's stationary state, see [`crate::stationary`]) and are integrated by the same RK4 step
-//! as the plant, inside the same lane kernel ([`crate::dynamics`]).
+//! as the plant, inside the same lane kernel ([`crate::march::dynamics`]).
 //!
 //! The measurements are signals of the plant and its inputs at the same instant, in SI units:
 //! body heave (m), pitch and roll (rad) and their rates, which carry the sensor noise as for

@@ -157,7 +157,7 @@ impl Batch {
             .map(|l| ids.start + l.min(ids.len() - 1))
             .collect();
         let mut x0 = [[0.0; N_STATE]; 8];
-        // A stationary start's comfort filters start stationary too (crate::metrics).
+        // A stationary start's comfort filters start stationary too (crate::march::metrics).
         let mut filters: Vec<Option<FilterStart>> = vec![None; T::LANES];
         let plan = FilterStart::plan(self.dt)?;
         if let Some(mut gen) = scratch.generator.take() {
@@ -471,7 +471,7 @@ impl Batch {
             #[cfg(target_arch = "x86_64")]
             (8, Simd::Avx512) => self.run_lanes::<Avx512x8>(o, progress, cancel, here)?,
             #[cfg(not(target_arch = "x86_64"))]
-            (4 | 8, _) => self.run_lanes::<crate::lanes::f64x4>(o, progress, cancel, here)?,
+            (4 | 8, _) => self.run_lanes::<crate::simd::f64x4>(o, progress, cancel, here)?,
             _ => self.run_lanes::<f64>(o, progress, cancel, here)?,
         };
         Ok(out)

@@ -6,9 +6,9 @@
 //! rows are gathered in road order, so the result is bit-identical for any thread count, lane
 //! width or chunking, and `replay(i)` reproduces row i exactly.
 //!
-//! The concept is split by what each part does: [`plan`] checks a batch and decides its starts
-//! (and whether its statistics can be stationary), [`scratch`] keeps the per-thread buffers
-//! and the remembered (car, controller) models, [`execute`] runs the lane groups on the
+//! The concept is split by what each part does: `plan` checks a batch and decides its starts
+//! (and whether its statistics can be stationary), `scratch` keeps the per-thread buffers
+//! and the remembered (car, controller) models, `execute` runs the lane groups on the
 //! threads and replays a road.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
@@ -18,18 +18,19 @@ use rayon::prelude::*;
 
 use crate::actuator::{Actuator, Hardware};
 use crate::controller::Controller;
-use crate::dynamics::{Coeffs, N_STATE};
 use crate::error::{check_non_negative, check_positive, Error, Result};
-use crate::integrator::{Divergence, LaneRun, NoiseSpec, Observer, Sample};
-use crate::lanes::Real;
 use crate::linear::{check_bump_stop_step, check_step};
+use crate::march::dynamics::{Coeffs, N_STATE};
+use crate::march::integrator::{Divergence, LaneRun, NoiseSpec};
+use crate::march::metrics::{FilterStart, LaneMetrics, MetricSettings, N_METRICS};
+use crate::march::observe::{Observer, Sample};
 use crate::memo::memo;
-use crate::metrics::{FilterStart, LaneMetrics, MetricSettings, G, N_METRICS};
 use crate::road::iso8608::{kept, Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
 use crate::road::{AnyRoad, LaneGrid, LaneRoad, SeenRoad};
 use crate::run::Traces;
+use crate::simd::Real;
 use crate::stationary::{slowest_mode, LineInputs, SlowestMode, Start, StationaryResponse};
-use crate::vehicle::{Vehicle, N_PLANT};
+use crate::vehicle::{Vehicle, G, N_PLANT};
 
 mod execute;
 mod plan;

@@ -13,7 +13,7 @@ use super::iso8608::profile::segment;
 use super::iso8608::{RandomRoad, TwoTrackProfile};
 use super::{Road, SeenRoad, TrackSample};
 use crate::error::{Error, Result};
-use crate::lanes::Real;
+use crate::simd::Real;
 
 /// Roads the batch hands a lane: a generated grid or the fixed road.
 pub(crate) enum LaneRoad<'a> {
@@ -167,7 +167,7 @@ mod tests {
     fn the_interleaved_grid_reads_each_lane_as_its_own_profile() {
         // Against TwoTrackProfile::sample of each lane's own grid, bit for bit, inside the grid,
         // on its ends and grid points, outside it and at NaN.
-        use crate::lanes::f64x4;
+        use crate::simd::f64x4;
         let grids: Vec<TwoTrackProfile> = (0..4).map(|l| grid(-3.1, 0.04, 300, 7 + l)).collect();
         let refs: Vec<&TwoTrackProfile> = grids.iter().collect();
         let mut lg = LaneGrid::default();

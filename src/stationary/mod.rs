@@ -16,7 +16,7 @@
 //! ```
 //!
 //! `e = exp(-2 pi i n L)` and `g(n)` the amplitude factor of the road grid's linear interpolant
-//! (`sqrt` of [`interpolation_gain`]; 1 for a road evaluated exactly, such as a sine). The
+//! (`sqrt` of [`crate::road::iso8608::interpolation_gain`]; 1 for a road evaluated exactly, such as a sine). The
 //! resolvent is applied through the eigen-decomposition `A = V diag(lambda) V^-1`:
 //! `(i w I - A)^-1 B = V diag(1 / (i w - lambda)) V^-1 B`, which costs a few operations per
 //! line and mode (a comb has ~2800 lines). The decomposition is checked against direct complex
@@ -37,10 +37,13 @@
 //!
 //! Only the road-driven part is made stationary: sensor noise and demands start from rest.
 //!
+//! Files: `lines` (a road's lines as the start reads them), `modal_sum` (the sum over them in
+//! the eigenbasis, in SIMD lanes), `hessenberg` (the direct path); this file is the start.
+//!
 //! The `start_for_*` forms also drive a [`FilterPlan`] (the comfort filters) with each line's
 //! body accelerations (`i w` times the heave, pitch and roll rates' amplitudes) in the same
 //! pass over the lines, so that the filters start stationary too
-//! ([`crate::comfort::stationary`], [`crate::metrics::FilterStart`]).
+//! ([`crate::comfort::stationary`], [`crate::march::metrics::FilterStart`]).
 
 use nalgebra::DMatrix;
 use rustfft::num_complex::Complex;
@@ -48,10 +51,10 @@ use rustfft::num_complex::Complex;
 use crate::actuator::Actuator;
 use crate::comfort::stationary::{FilterPlan, FilterStates, PlanLanes, BLOCK};
 use crate::controller::Controller;
-use crate::dynamics::{ACT, CTRL, N_STATE};
 use crate::error::{Error, Result};
 use crate::linear::{active_states, eigenvalues_of, eigenvector, state_space_with, N_INPUT};
-use crate::road::iso8608::{sinc, RoadLines};
+use crate::march::dynamics::{ACT, CTRL, N_STATE};
+use crate::road::iso8608::RoadLines;
 use crate::road::SineRoad;
 use crate::vehicle::{Vehicle, N_PLANT};
 
@@ -118,7 +121,13 @@ pub struct StationaryResponse {
 }
 
 mod hessenberg;
+mod lines;
+mod modal_sum;
+
 use hessenberg::HessenbergForm;
+pub use lines::LineInputs;
+use lines::{line_inputs, sine_line};
+use modal_sum::ModalSum;
 
 #[derive(Debug, Clone)]
 struct Modal {
@@ -372,7 +381,7 @@ impl StationaryResponse {
 
     /// [`Self::state_for_inputs`], and the stationary states of `plan`'s filters driven by
     /// the body accelerations at the CG (heave m/s^2, pitch and roll rad/s^2, the plan's three
-    /// signals): [`crate::metrics::FilterStart`] starts the comfort filters from them. Per
+    /// signals): [`crate::march::metrics::FilterStart`] starts the comfort filters from them. Per
     /// channel, per section `(s1, s2)`.
     pub fn start_for_inputs(
         &self,
@@ -527,253 +536,12 @@ const BODY_RATES: [usize; 3] = [
     crate::vehicle::idx::ROLL_RATE,
 ];
 
-/// A sine road as one line: `A sin(theta) = Re(-i A e^{i theta})`, the right track lagging by
-/// the phase.
-fn sine_line(road: &SineRoad, wheelbase: f64) -> (f64, [C; 4]) {
-    let z = C::new(0.0, -road.amplitude);
-    let lag = C::from_polar(1.0, -road.phase_deg.to_radians());
-    let n = 1.0 / road.wavelength;
-    (n, corners(n, z, z * lag, wheelbase))
-}
-
-/// The four corners' inputs of a line `(Z_left, Z_right)` at wavenumber `n` (cycle/m): front
-/// left and right as they are, the rear ones delayed by the wheelbase (m), `e = exp(-2 pi i n
-/// L)`.
-fn corners(n: f64, zl: C, zr: C, wheelbase: f64) -> [C; 4] {
-    let (s, c) = (-2.0 * std::f64::consts::PI * n * wheelbase).sin_cos();
-    let e = C::new(c, s);
-    [zl, zr, zl * e, zr * e]
-}
-
-/// The nonzero lines of a comb as the stationary start reads them: wavenumber and the
-/// corners' inputs, each line scaled by the grid interpolant's amplitude `sinc^2(n dx)`.
-fn line_inputs(
-    lines: &RoadLines,
-    grid_dx: Option<f64>,
-    wheelbase: f64,
-) -> impl Iterator<Item = (f64, [C; 4])> + '_ {
-    (0..lines.left.len())
-        .filter(|&i| lines.left[i] != C::new(0.0, 0.0) || lines.right[i] != C::new(0.0, 0.0))
-        .map(move |i| {
-            let n = lines.wavenumber(i);
-            let g = grid_dx.map_or(1.0, |dx| {
-                let s = sinc(n * dx);
-                s * s
-            });
-            (
-                n,
-                corners(n, lines.left[i] * g, lines.right[i] * g, wheelbase),
-            )
-        })
-}
-
-/// A road's lines as the stationary start reads them for one car (its wheelbase) on one grid,
-/// kept so that runs of several controllers or speeds on the same road pay their per-line
-/// sines once (~0.1 ms per road of 2,822 lines).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LineInputs {
-    inputs: Vec<(f64, [C; 4])>,
-}
-
-impl LineInputs {
-    /// The inputs of `lines` on a grid of spacing `grid_dx` (m) for a car of `wheelbase` (m).
-    pub fn new(lines: &RoadLines, grid_dx: Option<f64>, wheelbase: f64) -> Self {
-        LineInputs {
-            inputs: line_inputs(lines, grid_dx, wheelbase).collect(),
-        }
-    }
-}
-
-/// `q_k = sum over lines of (sum_c (H_kc + i w R_kc) h_c) / (i w - lambda_k)`, the modal
-/// coordinates of the stationary state, eight lines at a time on the active path
-/// ([`crate::simd`]), the lines in lanes. Each lane performs the very sequence of IEEE
-/// operations `num_complex` performs for `(wh + jw * wr) * h`, `num +=` and `num / (jw -
-/// lambda)` (products by the zero real part of `jw` included); line `j` of each block of eight
-/// adds to virtual lane `j` whatever the lane width, and the eight are added in order at the
-/// end, so the sums are the same bits on every path (tested against the complex-number loop
-/// summed in that order).
-///
-/// With `plan`, each line's body accelerations (`i w sum_k V_rk q_k(line)` for the heave,
-/// pitch and roll rates, `rows` holding those rows of `V`) drive the plan's filters in the same
-/// pass ([`crate::comfort::stationary`]): their stationary states come out beside `q`.
-struct ModalSum<'a, I> {
-    modal: &'a Modal,
-    lines: I,
-    speed: f64,
-    rows: Option<&'a [Vec<C>; 3]>,
-    plan: Option<&'a FilterPlan>,
-}
-
-/// What [`ModalSum`] gives: `q` per mode, and the plan's states (per channel, per section).
-type ModalOut = (Vec<C>, Option<FilterStates>);
-
-impl<I: Iterator<Item = (f64, [C; 4])>> ModalSum<'_, I> {
-    fn run_on_best(self) -> ModalOut {
-        self.run_on(crate::simd::active_or_baseline())
-    }
-
-    fn run_on(self, s: crate::simd::Simd) -> ModalOut {
-        crate::simd::on_lanes(s, self)
-    }
-}
-
-impl<I: Iterator<Item = (f64, [C; 4])>> crate::simd::LaneTask for ModalSum<'_, I> {
-    type Output = ModalOut;
-    #[inline(always)]
-    fn run<T: crate::lanes::Real>(self) -> ModalOut {
-        let ModalSum {
-            modal: m,
-            mut lines,
-            speed,
-            rows,
-            plan,
-        } = self;
-        let n = m.lambda.len();
-        let w_lanes = T::LANES;
-        let slots = BLOCK / w_lanes;
-        let zero = T::splat(0.0);
-        struct Mode<T> {
-            whr: [T; 4],
-            whi: [T; 4],
-            wrr: [T; 4],
-            wri: [T; 4],
-            lr: T,
-            li: T,
-            /// The body rates' entries of V (zero without `rows`).
-            vr: [T; 3],
-            vi: [T; 3],
-        }
-        let modes: Vec<Mode<T>> = (0..n)
-            .map(|k| Mode {
-                whr: m.height[k].map(|v| T::splat(v.re)),
-                whi: m.height[k].map(|v| T::splat(v.im)),
-                wrr: m.rate[k].map(|v| T::splat(v.re)),
-                wri: m.rate[k].map(|v| T::splat(v.im)),
-                lr: T::splat(m.lambda[k].re),
-                li: T::splat(m.lambda[k].im),
-                vr: [0, 1, 2].map(|r| T::splat(rows.map_or(0.0, |v| v[r][k].re))),
-                vi: [0, 1, 2].map(|r| T::splat(rows.map_or(0.0, |v| v[r][k].im))),
-            })
-            .collect();
-        // q[k * slots + slot]: mode k's sums of the lines in the slot's lanes
-        let mut q: Vec<(T, T)> = vec![(zero, zero); n * slots];
-        let mut filters = plan.map(PlanLanes::<T>::new);
-        let two_pi = 2.0 * std::f64::consts::PI;
-        let silent = (0.0, [C::new(0.0, 0.0); 4]);
-        loop {
-            let mut block = [silent; BLOCK];
-            let mut count = 0;
-            for (slot, line) in block.iter_mut().zip(lines.by_ref()) {
-                *slot = line;
-                count += 1;
-            }
-            if count == 0 {
-                break;
-            }
-            // A silent line (h = 0 at w = 0) adds exactly 0 (lambda is never 0).
-            let omega: [f64; BLOCK] = std::array::from_fn(|j| {
-                if j < count {
-                    two_pi * block[j].0 * speed
-                } else {
-                    0.0
-                }
-            });
-            if let Some(f) = filters.as_mut() {
-                f.start_block(&omega);
-            }
-            for sub in 0..slots {
-                let at = |l: usize| &block[sub * w_lanes + l];
-                let w = T::from_fn(|l| omega[sub * w_lanes + l]);
-                let hr: [T; 4] = std::array::from_fn(|c| T::from_fn(|l| at(l).1[c].re));
-                let hi: [T; 4] = std::array::from_fn(|c| T::from_fn(|l| at(l).1[c].im));
-                let mut rate = [(zero, zero); 3];
-                for (k, md) in modes.iter().enumerate() {
-                    let (mut nr, mut ni) = (zero, zero);
-                    for c in 0..4 {
-                        // jw * wr: (0 wr.re - w wr.im, 0 wr.im + w wr.re)
-                        let pr = zero * md.wrr[c] - w * md.wri[c];
-                        let pi = zero * md.wri[c] + w * md.wrr[c];
-                        let (tr, ti) = (md.whr[c] + pr, md.whi[c] + pi);
-                        nr = nr + (tr * hr[c] - ti * hi[c]);
-                        ni = ni + (tr * hi[c] + ti * hr[c]);
-                    }
-                    // num / (jw - lambda), as num_complex divides
-                    let (dr, di) = (zero - md.lr, w - md.li);
-                    let norm = dr * dr + di * di;
-                    let tr = (nr * dr + ni * di) / norm;
-                    let ti = (ni * dr - nr * di) / norm;
-                    let qk = &mut q[k * slots + sub];
-                    *qk = (qk.0 + tr, qk.1 + ti);
-                    if filters.is_some() {
-                        for (r, acc) in rate.iter_mut().enumerate() {
-                            let (vr, vi) = (md.vr[r], md.vi[r]);
-                            *acc = (acc.0 + (vr * tr - vi * ti), acc.1 + (vr * ti + vi * tr));
-                        }
-                    }
-                }
-                if let Some(f) = filters.as_mut() {
-                    // the accelerations: i w times the rates
-                    let accel = rate.map(|(re, im)| (zero - w * im, w * re));
-                    f.add(sub, w, &accel);
-                }
-            }
-            if count < BLOCK {
-                break;
-            }
-        }
-        let q = (0..n)
-            .map(|k| {
-                let (mut re, mut im) = ([0.0; BLOCK], [0.0; BLOCK]);
-                for slot in 0..slots {
-                    q[k * slots + slot].0.store(&mut re[slot * w_lanes..]);
-                    q[k * slots + slot].1.store(&mut im[slot * w_lanes..]);
-                }
-                let mut sum = C::new(0.0, 0.0);
-                for v in 0..BLOCK {
-                    sum.re += re[v];
-                    sum.im += im[v];
-                }
-                sum
-            })
-            .collect();
-        (q, filters.map(|f| f.finish()))
-    }
-}
-
-/// The complex-number loop [`ModalSum`] replaced, kept as its reference (tests).
-#[cfg(test)]
-fn modal_sum_complex(
-    m: &Modal,
-    lines: impl Iterator<Item = (f64, C, C)>,
-    corners: impl Fn(f64, C, C) -> [C; 4],
-    speed: f64,
-) -> Vec<C> {
-    // Line j of each block of eight in its own partial sum, the eight added in order at the
-    // end: the order ModalSum adds in.
-    let two_pi = 2.0 * std::f64::consts::PI;
-    let mut part = vec![[C::new(0.0, 0.0); BLOCK]; m.lambda.len()];
-    for (i, (n, zl, zr)) in lines.enumerate() {
-        let omega = two_pi * n * speed;
-        let jw = C::new(0.0, omega);
-        let h = corners(n, zl, zr);
-        for (k, pk) in part.iter_mut().enumerate() {
-            let (wh, wr) = (&m.height[k], &m.rate[k]);
-            let mut num = C::new(0.0, 0.0);
-            for c in 0..4 {
-                num += (wh[c] + jw * wr[c]) * h[c];
-            }
-            pk[i % BLOCK] += num / (jw - m.lambda[k]);
-        }
-    }
-    part.iter()
-        .map(|p| p.iter().fold(C::new(0.0, 0.0), |s, v| s + v))
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
+    use super::modal_sum::modal_sum_complex;
     use super::*;
     use crate::controller::{Lmfc, Pd};
+    use crate::road::iso8608::sinc;
     use crate::road::iso8608::{Coherence, Iso8608, Iso8608Generator, RandomRoad, RoadClass};
 
     fn damped() -> Vehicle {
@@ -868,7 +636,7 @@ mod tests {
             }
             // The comfort filters' starts: the body accelerations from the modes (V's rows)
             // against those from each line's direct solve (Q's rows), 1e-9 of each channel.
-            let plan = crate::metrics::FilterStart::plan(1e-3).unwrap();
+            let plan = crate::march::metrics::FilterStart::plan(1e-3).unwrap();
             let dx = Some(road.grid_dx());
             let (x, got) = resp.start_for_lines(&lines, dx, 20.0, car.wheelbase(), &plan);
             assert_eq!(x, resp.state_for_lines(&lines, dx, 20.0, car.wheelbase()));
@@ -956,6 +724,7 @@ mod tests {
 
 #[cfg(test)]
 mod timing {
+    use super::modal_sum::modal_sum_complex;
     use super::*;
     use crate::controller::Lmfc;
     use crate::road::iso8608::{

@@ -32,7 +32,7 @@ pub fn paper_lmfc(road: BatchRoad) -> Batch {
         dt: 1e-3,
         warmup: 0.5,
         start: Start::Auto,
-        seat: damperx::metrics::DEFAULT_SEAT,
+        seat: damperx::march::metrics::DEFAULT_SEAT,
         record: vec![],
         decimate: 1,
         lanes: 8,

@@ -2,8 +2,7 @@
 
 use damperx::{
     damper::Damper,
-    metrics,
-    vehicle::{PerAxle, TyreModel},
+    vehicle::{PerAxle, TyreModel, G},
     Vehicle,
 };
 use pyo3::prelude::*;
@@ -121,6 +120,6 @@ impl NativeVehicle {
     /// Static wheel load per corner (fl, fr, rl, rr), N, at the engine's gravity: the load a
     /// tyre carries at rest, which the total tyre force must keep positive.
     fn static_wheel_load(&self) -> [f64; 4] {
-        self.0.static_wheel_load(metrics::G)
+        self.0.static_wheel_load(G)
     }
 }

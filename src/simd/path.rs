@@ -28,8 +28,8 @@
 use std::cell::Cell;
 use std::sync::OnceLock;
 
+use super::lanes::{Real, Task};
 use crate::error::{Error, Result};
-use crate::lanes::Real;
 
 /// Name of the environment variable that forces a path.
 pub const SIMD_ENV: &str = "DAMPERX_SIMD";
@@ -173,14 +173,6 @@ pub fn with_simd<R>(s: Simd, f: impl FnOnce() -> R) -> Result<R> {
     Ok(f())
 }
 
-/// Work handed to [`crate::lanes::Real::enter`]. A trait, not a closure, because its `run`
-/// must be `#[inline(always)]` (a closure cannot be) to land inside the function compiled for
-/// the instruction set.
-pub trait Task {
-    type Output;
-    fn run(self) -> Self::Output;
-}
-
 /// Runs `task` in a function compiled for path `s` (which must be one this CPU has, as
 /// [`active`] returns): plain `f64` loops in its `#[inline(always)]` `run` are then
 /// auto-vectorised for `s`'s registers. IEEE operations, never contracted, so the result is
@@ -225,7 +217,7 @@ pub fn on_lanes<K: LaneTask>(s: Simd, task: K) -> K::Output {
         Simd::Avx512 if s.supported() => Avx512x8::enter(OnLanes::<Avx512x8, K>(task, P)),
         #[cfg(target_arch = "x86_64")]
         Simd::Avx2 if s.supported() => Avx2x4::enter(OnLanes::<Avx2x4, K>(task, P)),
-        _ => crate::lanes::f64x2::enter(OnLanes::<crate::lanes::f64x2, K>(task, P)),
+        _ => super::lanes::f64x2::enter(OnLanes::<super::lanes::f64x2, K>(task, P)),
     }
 }
 
@@ -239,7 +231,7 @@ mod x86 {
     use std::ops::{Add, Div, Mul, Neg, Sub};
 
     use super::Task;
-    use crate::lanes::Real;
+    use crate::simd::lanes::Real;
 
     /// One SIMD register of `W` doubles and the operations the lanes need. Every `unsafe fn`
     /// needs the register's instruction set on the running CPU.
@@ -589,7 +581,7 @@ mod x86 {
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::*;
-    use crate::lanes::Real;
+    use crate::simd::lanes::Real;
 
     /// Every lane operation of a pack against the plain-f64 implementation of [`Real`], bit
     /// for bit, on the values where IEEE semantics differ (signed zeros, NaN, infinities,
@@ -660,6 +652,6 @@ mod tests {
         if Simd::Avx512.supported() {
             same_as_scalar::<Avx512x8>();
         }
-        same_as_scalar::<crate::lanes::f64x8>();
+        same_as_scalar::<crate::simd::f64x8>();
     }
 }

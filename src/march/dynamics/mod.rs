@@ -6,7 +6,7 @@
 //! four lagged actuator forces (constant zero without an actuator lag), and room for the
 //! states `xc` of a user's linear controller ([`crate::controller::Lti`]), of which only the
 //! first [`Coeffs::order`] are integrated ([`Coeffs::n_active`]). The reference model and the
-//! lags are integrated only when they move ([`crate::integrator::Active`]).
+//! lags are integrated only when they move ([`crate::march::integrator::Active`]).
 //!
 //! Two non-linearities of MODEL.md ("Where the linear model stops being true") are optional
 //! and cost nothing when no lane uses them: a unilateral tyre (the dynamic tyre force is
@@ -34,9 +34,8 @@
 use crate::actuator::Actuator;
 use crate::controller::lti::{Lti, Measurement, MAX_ORDER};
 use crate::controller::{Controller, ModeLaw};
-use crate::lanes::Real;
-use crate::metrics::G;
-use crate::vehicle::{TyreModel, Vehicle, N_PLANT};
+use crate::simd::Real;
+use crate::vehicle::{TyreModel, Vehicle, G, N_PLANT};
 
 /// Reference-model states carried after the plant.
 pub const N_REF: usize = 3;

@@ -2,7 +2,7 @@
 //! semi-active damper's range and lag ([`crate::actuator::SemiActive`]).
 
 use crate::damper::MAX_KNEES;
-use crate::lanes::Real;
+use crate::simd::Real;
 use crate::vehicle::Vehicle;
 
 /// One knee of every corner's damper curve, per lane: `D max(v - b, 0)` above zero, or

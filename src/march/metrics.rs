@@ -27,11 +27,8 @@ use crate::comfort::{
     K_PITCH, K_ROLL,
 };
 use crate::error::{check_finite, Result};
-use crate::integrator::{Observer, Sample};
-use crate::lanes::Real;
-
-/// Gravity used for static wheel loads, m/s^2.
-pub const G: f64 = 9.80665;
+use crate::march::observe::{Observer, Sample};
+use crate::simd::Real;
 
 /// Corner names in the engine's order (front left, front right, rear left, rear right): every
 /// per-corner array and column suffix follows it.

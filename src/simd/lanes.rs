@@ -11,6 +11,14 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 
 pub use wide::{f64x2, f64x4, f64x8};
 
+/// Work handed to [`Real::enter`]. A trait, not a closure, because its `run`
+/// must be `#[inline(always)]` (a closure cannot be) to land inside the function compiled for
+/// the instruction set.
+pub trait Task {
+    type Output;
+    fn run(self) -> Self::Output;
+}
+
 pub trait Real:
     Copy
     + Send
@@ -57,7 +65,7 @@ pub trait Real:
     /// kernel inlined into its `run` is compiled for it (see [`crate::simd`]). The baseline types
     /// need nothing and just run it.
     #[inline(always)]
-    fn enter<K: crate::simd::Task>(task: K) -> K::Output {
+    fn enter<K: Task>(task: K) -> K::Output {
         task.run()
     }
 }

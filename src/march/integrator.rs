@@ -5,10 +5,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::actuator::NoiseProcess;
 use crate::controller::Reference;
-use crate::dynamics::{Coeffs, CornerForces, Inputs, ACT, CTRL, N_BOUNDED, N_CTRL, N_STATE};
-use crate::lanes::Real;
-use crate::metrics::LaneMetrics;
+use crate::march::dynamics::{Coeffs, CornerForces, Inputs, ACT, CTRL, N_BOUNDED, N_CTRL, N_STATE};
+use crate::march::metrics::LaneMetrics;
+use crate::march::observe::{Observer, Sample};
 use crate::road::{corner_input, LaneGrid, LaneRoad, Road};
+use crate::simd::Real;
 use crate::vehicle::N_PLANT;
 use crate::vehicle::STATE_NAMES;
 
@@ -160,31 +161,6 @@ pub struct Divergence {
     pub t: f64,
     pub quantity: String,
     pub value: f64,
-}
-
-/// One sample k = 0..=n of a lane run at t_k = k dt: the state, its derivative, the actuator
-/// forces and the inputs, with the coefficients that derived quantities need.
-#[derive(Clone, Copy)]
-pub struct Sample<'a, T> {
-    /// The march is the plain loop's ([`Coeffs::is_plain`]): observers may skip what it lacks.
-    /// A constant inside the march, so an inlined observer's checks of it fold away.
-    pub plain: bool,
-    pub k: usize,
-    pub t: f64,
-    pub x: &'a [T; N_STATE],
-    pub dx: &'a [T; N_STATE],
-    /// The forces delivered at the corners, N.
-    pub forces: &'a [T; 4],
-    /// The controller's force demand, N; written only with semi-active dampers
-    /// ([`Coeffs::has_semi_active`]).
-    pub demand: &'a [T; 4],
-    pub w: &'a Inputs<T>,
-    pub p: &'a Coeffs<T>,
-}
-
-/// Receives every sample of a lane run.
-pub trait Observer<T> {
-    fn observe(&mut self, s: &Sample<'_, T>);
 }
 
 /// Seeded sensor noise of a lane run: RMS of the six measured body states, their bandwidth (Hz,

@@ -4,7 +4,7 @@
 use super::{CTRL, N_CTRL, N_STATE};
 use crate::controller::lti::{Lti, Measurement};
 use crate::controller::LtiOutputs;
-use crate::lanes::Real;
+use crate::simd::Real;
 
 /// The user's linear laws of a lane group, padded to one shape: the union of the lanes'
 /// measurements (those without an acceleration first), the largest order, and zeros where a
