@@ -6,8 +6,8 @@ the matrix form ``dx = A x + B w`` of ``damperx.linear.state_space`` (17 states)
 float64, per-road sums of squares and peaks of heave, pitch and roll after the warm-up. The
 peers' roads are pre-generated (``bench_batch.peer_inputs``: corner inputs at every half step)
 and their generation is not timed; their compile time is excluded (each runs once on the same
-shapes before it is timed). damperx's time includes generating its roads and every one of its
-76 metrics.
+shapes before it is timed). damperx's time includes generating its roads; it is timed on the
+same work (``metrics=SAME_WORK``: only the body group is streamed) and with every metric.
 
 - numpy: ``bench_batch.peer_rk4`` (all roads an ``(n_roads, 17)`` array, BLAS products).
 - numba: ``@njit(parallel=True)``, ``prange`` over roads, the matrix-vector products as loops
@@ -46,6 +46,10 @@ import damperx  # noqa: E402
 # The paper car's linear tyre pulls on class C at 20 m/s (README: findings); the benchmark
 # times that documented case as it is.
 warnings.simplefilter("ignore", damperx.ModelValidityWarning)
+
+
+#: What every peer computes, as damperx's columns.
+SAME_WORK = [f"{q}_{s}" for q in ("heave", "pitch", "roll") for s in ("rms", "peak")]
 
 
 def numba_peer():
@@ -216,22 +220,33 @@ def main() -> None:
         assert err < 1e-9, (name, err)
         print(f"  {name} vs numpy: largest relative difference of RMS and peaks {err:.1e}")
 
-    print(f"\ndamperx.batch, {args.roads} roads, metrics only (road generation included):")
-    for threads in (1, None):
-        bb.canonical_batch(min(args.roads, 50), threads)
-        _, best, _ = bb.best_of(lambda: bb.canonical_batch(args.roads, threads), args.repeats)
-        rates[f"damperx_{threads or 'all'}"] = args.roads * bb.DURATION / best
-        print(f"  {('1 thread' if threads else 'all threads'):11s}: {best:7.3f} s  "
-              f"{args.roads * bb.DURATION / best:10,.0f} road-s/s")
+    print(f"\ndamperx.batch, {args.roads} roads (road generation included):")
+    # The peers' work: heave, pitch and roll RMS and peaks (metrics=SAME_WORK streams only
+    # the body group); beside it, the full row of every metric.
+    for label, metrics in (("same work", SAME_WORK), ("every metric", None)):
+        for threads in (1, None):
+            run = lambda: bb.canonical_batch(args.roads, threads, metrics=metrics)  # noqa: E731
+            bb.canonical_batch(min(args.roads, 50), threads, metrics=metrics)
+            b, best, _ = bb.best_of(run, args.repeats)
+            key = f"damperx_{threads or 'all'}{'' if metrics else '_full'}"
+            rates[key] = args.roads * bb.DURATION / best
+            print(f"  {label:12s} {('1 thread' if threads else 'all threads'):11s}: "
+                  f"{best:7.3f} s  {rates[key]:10,.0f} road-s/s")
+            if metrics:
+                same = b
+            else:  # the selection's columns are the full row's, to the bit
+                for m in SAME_WORK:
+                    assert np.array_equal(same.metrics[m], b.metrics[m]), m
     print("\nratios (road-s/s):")
-    for d in ("damperx_1", "damperx_all"):
+    for d in ("damperx_1", "damperx_all", "damperx_1_full", "damperx_all_full"):
         for p in ("numpy", "numba", "jax"):
             if p in rates:
                 print(f"  {d} / {p}: {rates[d] / rates[p]:6.1f}x")
     peers = [p for p in ("numpy", "numba", "jax") if p in rates]
     best_peer = max(peers, key=lambda p: rates[p])
-    print(f"  best peer: {best_peer}; damperx (all threads) / best peer: "
-          f"{rates['damperx_all'] / rates[best_peer]:.1f}x (target 10x)")
+    print(f"  best peer: {best_peer}; damperx (all threads) / best peer: same work "
+          f"{rates['damperx_all'] / rates[best_peer]:.1f}x (target 10x), every metric "
+          f"{rates['damperx_all_full'] / rates[best_peer]:.1f}x (target 6x)")
     print(f"load average at the end: {os.getloadavg()[0]:.2f}")
 
 

@@ -58,6 +58,7 @@ fn main() {
         decimate: 1,
         lanes,
         hardware: Default::default(),
+        metric_groups: damperx::march::metrics::MetricGroups::ALL,
     };
     if let Ok(calls) = std::env::var("SMALL") {
         // The small-call case of bench_small.py: `calls` one-road 0.1 s batches, as

@@ -229,6 +229,7 @@ fn batch(controllers: Vec<Controller>, n_roads: usize) -> Batch {
         decimate: 1,
         lanes: 4,
         hardware: Default::default(),
+        metric_groups: damperx::march::metrics::MetricGroups::ALL,
     }
 }
 

@@ -7,12 +7,19 @@
 //! seat signal `heave - x theta'' + y phi''` weighted from t = 0, and the vibration total value
 //! with ISO 2631-1's factors 0.4 (pitch) and 0.63 (roll).
 
+use damperx::actuator::{Actuator, Hardware, SemiActive};
 use damperx::comfort::{Weighting, WeightingFilter};
 use damperx::ensemble::{Batch, BatchRoad};
-use damperx::march::metrics::metric_names;
+use damperx::march::metrics::{
+    column_group, metric_names, select_columns, MetricGroup, MetricGroups, COMFORT_COLUMNS,
+    N_METRICS,
+};
+use damperx::road::iso8608::{RoadClass, DEFAULT_ROAD_LENGTH};
 use damperx::stationary::Start;
 use damperx::vehicle::G;
 use damperx::{AnyRoad, BumpRoad, Controller, Lmfc, Vehicle};
+
+mod common;
 
 fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
@@ -50,6 +57,7 @@ fn streamed_metrics_are_their_definitions_on_the_traces() {
         decimate: 1,
         lanes: 1,
         hardware: Default::default(),
+        metric_groups: MetricGroups::ALL,
     };
     let (tr, row, div) = batch.replay(0).unwrap();
     assert!(div.is_none());
@@ -144,4 +152,113 @@ fn streamed_metrics_are_their_definitions_on_the_traces() {
     );
     // The bump moved everything measurably (a test on zeros would prove nothing).
     assert!(col("roll_rms") > 1e-4 && col("seat_aw") > 0.05, "{row:?}");
+}
+
+/// Each column's group follows its name: compares with the names' stems (the ISO 2631 columns
+/// are `COMFORT_COLUMNS`, the per-corner stems their groups' own).
+#[test]
+fn each_column_is_in_the_group_its_name_says() {
+    let names = metric_names();
+    for (i, name) in names.iter().enumerate() {
+        let stem = |s: &str| name.starts_with(s);
+        let want = if COMFORT_COLUMNS.contains(&name.as_str()) {
+            MetricGroup::Comfort
+        } else if stem("saturation_") {
+            MetricGroup::Saturation
+        } else if stem("liftoff_") || stem("bump_stop_") {
+            MetricGroup::Limits
+        } else if stem("damper_power_") || stem("clip_fraction_") {
+            MetricGroup::Dampers
+        } else if stem("power_") {
+            MetricGroup::Power
+        } else if stem("travel_") || stem("tyre_load_") || stem("force_") {
+            MetricGroup::Corners
+        } else {
+            MetricGroup::Body
+        };
+        assert_eq!(column_group(i), want, "{name}");
+    }
+    assert_eq!(names.len(), N_METRICS);
+}
+
+/// A batch streaming only some groups: every column of a streamed group is the same bits as
+/// in the full row of the same batch (the full row is checked against its definitions on the
+/// traces above), every other column is NaN, and `Limits` (the validity check's lift-off) is
+/// always streamed. Two cars between them move every group: a saturated LMFC (saturation
+/// columns) and a semi-active damper (damper columns).
+#[test]
+fn a_batch_streams_only_the_groups_asked_for() {
+    let base = Batch {
+        n_roads: 5,
+        lanes: 4,
+        ..common::paper_lmfc(common::iso8608(RoadClass::C, DEFAULT_ROAD_LENGTH))
+    };
+    let saturated = Batch {
+        hardware: Hardware {
+            actuator: Actuator {
+                saturation: 400.0,
+                ..Actuator::IDEAL
+            },
+            ..Default::default()
+        },
+        ..base.clone()
+    };
+    let semi = Batch {
+        hardware: Hardware {
+            actuator: Actuator::semi_active(SemiActive::new(300.0, 4000.0, 0.0).unwrap()),
+            ..Default::default()
+        },
+        ..base
+    };
+    let run = |b: &Batch| b.run(&Default::default(), &Default::default()).unwrap();
+    for b in [saturated, semi] {
+        let full = run(&b).metrics;
+        for g in MetricGroup::ALL {
+            let groups = MetricGroups::ALWAYS.with(g);
+            let part = run(&Batch {
+                metric_groups: groups,
+                ..b.clone()
+            })
+            .metrics;
+            for (road, (f, p)) in full.iter().zip(&part).enumerate() {
+                for i in 0..N_METRICS {
+                    let name = &metric_names()[i];
+                    if groups.has(column_group(i)) {
+                        assert_eq!(f[i].to_bits(), p[i].to_bits(), "{name}, road {road}, {g:?}");
+                    } else {
+                        assert!(p[i].is_nan(), "{name} streamed with only {g:?}");
+                    }
+                }
+            }
+        }
+        let moved = |g: MetricGroup| {
+            (0..N_METRICS).any(|i| column_group(i) == g && full.iter().any(|r| r[i] != 0.0))
+        };
+        assert!(MetricGroup::ALL.iter().filter(|&&g| moved(g)).count() >= 6);
+    }
+    assert!(MetricGroups::ALWAYS.has(MetricGroup::Limits));
+}
+
+/// The columns asked for come out in the order asked, from the rows; an unknown name is an
+/// error naming `metrics`. Compares with: indexing the rows by name.
+#[test]
+fn selected_columns_are_the_rows_in_the_order_asked() {
+    let names = metric_names();
+    let rows: Vec<[f64; N_METRICS]> = (0..3)
+        .map(|r| std::array::from_fn(|i| (r * 1000 + i) as f64))
+        .collect();
+    let want = ["seat_aw", "heave_rms", "tyre_load_rms_rl"];
+    let (flat, k) = select_columns(&rows, &want).unwrap();
+    assert_eq!(k, 3);
+    for (r, row) in rows.iter().enumerate() {
+        for (j, w) in want.iter().enumerate() {
+            let i = names.iter().position(|n| n == w).unwrap();
+            assert_eq!(flat[r * k + j], row[i]);
+        }
+    }
+    let err = select_columns(&rows, &["seat_aw", "comfort"]).unwrap_err();
+    assert!(err.to_string().contains("metrics"), "{err}");
+    assert!(MetricGroups::of_columns(&["nope"]).is_err());
+    let g = MetricGroups::of_columns(&["seat_aw", "tyre_load_rms_fl"]).unwrap();
+    assert_eq!(g.names(), ["corners", "comfort", "limits"]);
 }

@@ -570,6 +570,7 @@ fn assert_batch_starts(case: &Case, car: &Vehicle, actuator: &Actuator, starts: 
             actuator: *actuator,
             ..Default::default()
         },
+        metric_groups: damperx::march::metrics::MetricGroups::ALL,
     };
     assert_eq!(b.resolved_start(), "stationary", "{}", case.what);
     let order = case.controller.order();

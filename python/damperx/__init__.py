@@ -23,7 +23,7 @@ from . import (
 )
 from .compare import Comparison, compare
 from .batch import Batch, Traces, batch
-from .facts import DEFAULT_SEAT, DEFAULT_WARMUP, RECORDABLE
+from .facts import DEFAULT_SEAT, DEFAULT_WARMUP, METRIC_GROUPS, METRIC_NAMES, RECORDABLE
 from .units import METRIC_UNITS, RENAMED, metric_unit
 from ._native import DEFAULT_NOISE_BANDWIDTH, MIN_STEPS_PER_PERIOD, STABILITY_TOLERANCE, __version__
 from .controllers import LMFC, PD, Groundhook, Hybrid, Passive, Reference, Skyhook, StateFeedback, lqr
@@ -81,6 +81,8 @@ __all__ = [
     "DEFAULT_SEAT",
     "DEFAULT_WARMUP",
     "RECORDABLE",
+    "METRIC_NAMES",
+    "METRIC_GROUPS",
     "metric_unit",
     "METRIC_UNITS",
     "RENAMED",

@@ -22,7 +22,7 @@ __all__ = [
     "road_grid", "coherency", "check_actuator", "check_sensor_noise", "check_reference",
     "simulate", "check_batch", "batch", "replay", "interpolation_gain", "footprint_gain",
     "state_space", "eigenvalues", "force_input", "control_plant",
-    "comfort_labels", "metric_units", "comfort_reaction", "weighting_response",
+    "comfort_labels", "metric_units", "metric_groups", "comfort_reaction", "weighting_response",
     "weighting_apply", "weighting_metrics", "comfort_of_accels", "build_info",
     "__version__", "STATE_NAMES", "STATE_UNITS", "CORNERS", "INPUT_NAMES", "DEFAULT_SEAT",
     "DEFAULT_WARMUP",
@@ -204,6 +204,7 @@ class _BatchRequired(TypedDict):
 class BatchSpec(_BatchRequired, total=False):
     hardware: HardwareSpec | None
     resolved_start: str
+    metrics: list[str] | None
 
 class NonStationary(TypedDict):
     re: float
@@ -217,6 +218,7 @@ class NonStationary(TypedDict):
 class _BatchNotesRequired(TypedDict):
     start: str
     warmup: float
+    metric_groups: list[str]
     nonstationary: NonStationary | None
     distance: float
 
@@ -307,6 +309,7 @@ def batch(
 def replay(spec: BatchSpec, road: int) -> dict[str, Any]: ...
 def comfort_labels() -> list[str]: ...
 def metric_units() -> list[tuple[str, str | None]]: ...
+def metric_groups() -> list[tuple[str, str]]: ...
 def comfort_reaction(a_v: float) -> str: ...
 def weighting_response(name: str, f: F64) -> tuple[list[float], list[float]]: ...
 def weighting_apply(signal: F64, fs: float, name: str) -> F64: ...

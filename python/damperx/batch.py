@@ -13,6 +13,7 @@ import numpy as np
 from . import _native
 from .actuator import Actuator, SemiActiveDamper, SensorNoise
 from .errors import param_error
+from .facts import METRIC_NAMES
 from .labelled import Traces, batch_dataset
 from .run import CORNERS, Run, _warn_liftoff
 from .seeding import SeedLike
@@ -50,6 +51,8 @@ class Batch:
         # when first read (building it costs about a millisecond, most of a small batch).
         self._rows: np.ndarray = out["metrics"]
         self._names: list[str] = list(out["names"])
+        # The frame's columns when batch(metrics=...) named them (None: every column).
+        self._shown: list[str] | None = spec.get("shown")
         self._diverged: list[Any] = out["diverged"]
         self._metrics: Any = None
         self.t_record: np.ndarray | None = None
@@ -95,7 +98,10 @@ class Batch:
         """The ``comfort`` label, ``diverged`` flag and ``divergence`` reason of every road
         (object, bool and object arrays), from the engine's rows."""
         labels = np.array(_native.comfort_labels() + [""], dtype=object)
-        level = self._rows[:, self._names.index("comfort_level")]
+        if "comfort_level" in self._names:
+            level = self._rows[:, self._names.index("comfort_level")]
+        else:  # not streamed (batch(metrics=...)): no label either
+            level = np.full(len(self._rows), np.nan)
         comfort = labels[np.where(np.isfinite(level), level, len(labels) - 1).astype(int)]
         diverged = np.zeros(len(self._rows), dtype=bool)
         divergence = np.full(len(self._rows), "", dtype=object)
@@ -109,12 +115,26 @@ class Batch:
 
         first = int(self._spec["first_road"])
         roads = pd.RangeIndex(first, first + len(self._rows), name="road")
+        if self._shown is not None:
+            return self._chosen_frame(roads)
         columns, units = _frame_labels(tuple(self._names))
         # copy=False: the frame's float block is the engine's buffer itself (pandas 3 would
         # copy by default), so a million-road batch holds its rows once.
         df = pd.DataFrame(self._rows, columns=columns, index=roads, copy=False)
         df["comfort"], df["diverged"], df["divergence"] = self._presentation()
         df.attrs["units"] = units
+        return df
+
+    def _chosen_frame(self, roads: Any) -> Any:
+        """The frame of ``batch(metrics=...)``: just the columns named, in their order."""
+        import pandas as pd
+
+        shown = self._shown or []
+        presented = dict(zip(("comfort", "diverged", "divergence"), self._presentation()))
+        data = {n: presented[n] if n in presented else self._rows[:, self._names.index(n)]
+                for n in shown}  # fmt: skip
+        df = pd.DataFrame(data, index=roads)
+        df.attrs["units"] = Units(units_of(shown))
         return df
 
     @property
@@ -161,7 +181,9 @@ class Batch:
         if "filter_start" in data:  # its comfort filters' stationary start (Run.comfort)
             meta["filter_start"] = tuple(data.pop("filter_start"))
         run = Run(data, meta)
-        run.metrics = dict(zip(self.metrics.columns[: len(metrics)], metrics))
+        row = dict(zip(METRIC_NAMES, metrics))
+        keep = METRIC_NAMES if self._shown is None else [n for n in self._shown if n in row]
+        run.metrics = {n: row[n] for n in keep}
         run.diverged = divergence_text(diverged)
         return run
 
@@ -216,6 +238,7 @@ def batch(
     actuator: Actuator | SemiActiveDamper | None = None,
     sensor_noise: SensorNoise | None = None,
     start: str | None = None,
+    metrics: Sequence[str] | None = None,
 ) -> Batch:
     """Simulate ``n_roads`` runs in parallel and stream their metrics.
 
@@ -284,6 +307,15 @@ def batch(
         otherwise (so the paper's undamped car with ``Passive`` starts at rest). A start that
         leaves a transient the slowest mode cannot clear within the warm-up and window (rest,
         saturation or rate limits, sensor noise) warns ``NonStationaryWarning``.
+    metrics : sequence of str, optional
+        The metrics columns to compute (names of ``damperx.METRIC_NAMES``, and ``"comfort"``
+        for the ISO 2631 label): the engine streams only the groups of accumulators they need
+        (``damperx.METRIC_GROUPS``: ``seat_aw`` needs the ISO 2631 filters, ``tyre_load_rms_fl``
+        the corner statistics), so a batch that wants a few columns does not pay for every
+        one. ``metrics`` (the frame) then holds just those columns in the order given, with
+        ``diverged`` and ``divergence``; each column's values are the same bits as in a batch
+        of every column. The lift-off fractions are always streamed (not shown unless named)
+        for the model-validity warning. None (default): every column.
 
     Returns
     -------
@@ -306,6 +338,7 @@ def batch(
     result = _run_batch(
         car, controller, road, n_roads, seed, speed, duration, dt, threads, progress, record,
         decimate, warmup, seat, lanes, first_road, actuator, sensor_noise, start,
+        metrics=metrics,
     )  # fmt: skip
     cars = car if isinstance(car, Sequence) else [car]
     linear = np.broadcast_to([c.tyre == "linear" for c in cars], (result.n_roads,))
@@ -378,6 +411,7 @@ def _run_batch(
     start: Any = None,
     stacklevel: int = 4,
     warn: bool = True,
+    metrics: Any = None,
 ) -> Batch:
     """:func:`batch` (same arguments and defaults) without its validity warning, for callers
     that report it once for many batches (a sweep's workers, which run in threads) or run a
@@ -388,6 +422,7 @@ def _run_batch(
     spec, cars, ctrls, speeds, warmup = batch_spec(
         car, controller, road, n_roads, seed, speed, duration, dt, record, decimate, warmup,
         seat, lanes, first_road, actuator, sensor_noise, None, start, stacklevel, warn,
+        metrics=metrics,
     )  # fmt: skip
     n_roads, seed = spec["n_roads"], spec["seed"]
     bar = None
@@ -420,5 +455,6 @@ def _run_batch(
         "seat": spec["seat"],
         "actuator": actuator,
         "sensor_noise": sensor_noise,
+        "metric_groups": tuple(spec["notes"]["metric_groups"]),
     }
     return Batch(spec, out, meta)

@@ -237,8 +237,8 @@ def compare(
         :mod:`damperx.seeding`), so all entries drive the same roads.
     **batch_kwargs
         Passed to :func:`damperx.batch` (``speed``, ``duration``, ``dt``, ``warmup``,
-        ``seat``, ``record``, ``threads``, and ``actuator``, ``sensor_noise`` as the default
-        hardware of the entries). Without ``warmup`` every entry gets the longest of the
+        ``seat``, ``record``, ``metrics``, ``threads``, and ``actuator``, ``sensor_noise`` as
+        the default hardware of the entries). Without ``warmup`` every entry gets the longest of the
         entries' default warm-ups, so all read the same window of the same roads.
 
     Returns

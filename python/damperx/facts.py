@@ -10,7 +10,7 @@ __all__ = [
     "STATE_NAMES", "STATE_UNITS", "CORNERS", "INPUT_NAMES", "DEFAULT_SEAT", "RECORDABLE",
     "WEIGHTINGS", "K_PITCH", "K_ROLL", "COMFORT_BAND_EDGES", "COMFORT_LABELS", "ISO8608_N0",
     "ISO8608_CLASSES", "ISO8608_DEFAULT_WAVINESS", "ISO8608_DEFAULT_N_MIN", "ISO8608_DEFAULT_N_MAX",
-    "TYRE_MODELS", "DEFAULT_WARMUP",
+    "TYRE_MODELS", "DEFAULT_WARMUP", "METRIC_NAMES", "METRIC_GROUPS",
 ]  # fmt: skip
 
 #: The 14 plant states in MODEL.md's order and their SI units (m, m/s, rad, rad/s).
@@ -27,6 +27,12 @@ DEFAULT_SEAT: tuple[float, float] = (float(_native.DEFAULT_SEAT[0]),
 #: The warm-up, s, of a batch on a random road whose runs may hold a start-up transient (from
 #: rest, or a non-linear car); none where every run starts exactly stationary.
 DEFAULT_WARMUP: float = float(_native.DEFAULT_WARMUP)
+#: The engine's metric columns in row order, and the group each is streamed in (``body``,
+#: ``corners``, ``power``, ``comfort``, ``saturation``, ``limits``, ``dampers``): a batch given
+#: ``metrics=[...]`` streams only its columns' groups (and ``limits``, which the model-validity
+#: check reads).
+METRIC_GROUPS: dict[str, str] = dict(_native.metric_groups())
+METRIC_NAMES: tuple[str, ...] = tuple(METRIC_GROUPS)
 #: Quantities ``record=`` accepts, with their widths.
 RECORDABLE: dict[str, int] = dict(_native.RECORDABLE)
 #: ISO 2631-1 frequency weightings, by their canonical names.

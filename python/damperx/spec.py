@@ -17,7 +17,7 @@ import numpy as np
 from . import _native
 from .controllers import CONTROL_LAWS
 from .errors import NonStationaryWarning, ParameterError, check_real, param_error
-from .facts import DEFAULT_SEAT, RECORDABLE
+from .facts import CORNERS, DEFAULT_SEAT, METRIC_GROUPS, RECORDABLE
 from .actuator import ACTUATORS, SensorNoise
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, RoadExtentWarning, SineRoad
 from .seeding import master_seed
@@ -25,7 +25,50 @@ from .units import current_name
 from .vehicle import Vehicle
 
 __all__ = ["DEFAULT_SEAT", "RECORDABLE", "hardware_spec", "batch_spec", "divergence_text",
-           "nonstationary_text", "dt_error", "naming_dt"]  # fmt: skip
+           "nonstationary_text", "dt_error", "naming_dt", "metric_columns"]  # fmt: skip
+
+#: Columns of a metrics frame that the engine does not stream: the comfort label (from
+#: ``comfort_level``) and the divergence flag and reason (always in the frame).
+_FRAME_COLUMNS = ("comfort", "diverged", "divergence")
+
+
+def metric_columns(
+    metrics: Any, stacklevel: int = 4
+) -> tuple[list[str], list[str]] | tuple[None, None]:
+    """``batch(metrics=...)`` checked: the columns the frame shows (the names given, old
+    spellings renamed, duplicates dropped, ``diverged`` and ``divergence`` always) and the
+    engine columns to stream for them, which add ``comfort_level`` under the ``comfort``
+    label and the ``liftoff_fraction_*`` the model-validity check reads. ``(None, None)``
+    for every column."""
+    if metrics is None:
+        return None, None
+    if isinstance(metrics, str):
+        metrics = [metrics]
+    if not isinstance(metrics, Sequence) or not metrics:
+        raise param_error(
+            "metrics",
+            f"metrics = {metrics!r} is invalid: expected a non-empty list of column names "
+            "(damperx.METRIC_NAMES, or 'comfort')",
+        )
+    shown: list[str] = []
+    for m in metrics:
+        name = current_name(m, stacklevel)
+        if not isinstance(name, str) or (name not in METRIC_GROUPS and name not in _FRAME_COLUMNS):
+            raise param_error(
+                "metrics",
+                f"metrics: {m!r} is not a metrics column (damperx.METRIC_NAMES lists the "
+                "engine's; 'comfort' is the ISO 2631 label)",
+            )
+        if name not in shown:
+            shown.append(name)
+    for flag in ("diverged", "divergence"):
+        if flag not in shown:
+            shown.append(flag)
+    streamed = [n for n in shown if n in METRIC_GROUPS]
+    extra = ["comfort_level"] if "comfort" in shown else []
+    extra += [f"liftoff_fraction_{c}" for c in CORNERS]
+    streamed += [n for n in extra if n not in streamed]
+    return shown, streamed
 
 
 _CONTROLLERS = CONTROL_LAWS
@@ -96,14 +139,17 @@ def batch_spec(
     start: Any = None,
     stacklevel: int = 3,
     warn: bool = True,
+    metrics: Any = None,
 ) -> tuple[dict[str, Any], list[Any], list[Any], list[float], float]:
     """The checked native spec of a batch (shared by :func:`batch` and random-road
     :func:`damperx.simulate`), with the per-road cars, controllers, speeds and the warm-up;
     ``spec["notes"]`` holds what the engine notes before running it (``_native.check_batch``).
     Warns (at ``stacklevel`` of the caller's caller) when the statistics may not be stationary
     or a run drives past its road's length, unless ``warn`` is False (a sweep's workers: the
-    sweep warns once for all, naming the point)."""
+    sweep warns once for all, naming the point). ``metrics``: see :func:`metric_columns`;
+    ``spec["shown"]`` holds the frame's columns (None: every column)."""
     n_roads = _int("n_roads", n_roads, 1)
+    shown, streamed = metric_columns(metrics, stacklevel + 1)
     seed = master_seed(seed)
     first_road = _int("first_road", first_road, 0)
     decimate = _int("decimate", decimate, 1)
@@ -169,11 +215,13 @@ def batch_spec(
         "record": rec,
         "decimate": decimate,
         "lanes": lanes,
+        "metrics": streamed,
     }
     with naming_dt(dt):  # the comfort filters' rate is 1/dt: the user gave dt
         notes = _native.check_batch(spec)
     spec["resolved_start"] = notes["start"]  # "rest", "stationary" or "mixed" (a sweep)
     spec["notes"] = notes
+    spec["shown"] = shown
     warmup = spec["warmup"] = float(notes["warmup"])
     if not warn:
         return spec, cars, ctrls, speeds, warmup

@@ -26,6 +26,7 @@ pub fn check_batch<'py>(py: Python<'py>, spec: BatchSpec<'py>) -> PyResult<Bound
     let d = PyDict::new(py);
     d.set_item("start", b.resolved_start())?;
     d.set_item("warmup", b.warmup)?;
+    d.set_item("metric_groups", b.metric_groups.names())?;
     match b.stationarity().py_err()? {
         None => d.set_item("nonstationary", py.None())?,
         Some(ns) => {
@@ -98,6 +99,7 @@ pub fn batch<'py>(
     threads: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let columns = spec.metric_columns();
     let b = spec.build()?;
     b.validate().py_err()?;
     let done = AtomicUsize::new(0);
@@ -145,15 +147,24 @@ pub fn batch<'py>(
     }
     let out = result.map_err(|e| to_py_err(py, e))?;
     let n = out.metrics.len();
-    // The engine's rows become the numpy array's buffer as they are (no copy of a batch
-    // that may hold a million rows).
-    let flat: Vec<f64> = out.metrics.into_flattened();
     let d = PyDict::new(py);
-    d.set_item(
-        "metrics",
-        PyArray1::from_vec(py, flat).reshape([n, metrics::N_METRICS])?,
-    )?;
-    d.set_item("names", metrics::metric_names())?;
+    match columns {
+        // The engine's rows become the numpy array's buffer as they are (no copy of a batch
+        // that may hold a million rows).
+        None => {
+            let flat: Vec<f64> = out.metrics.into_flattened();
+            let rows = PyArray1::from_vec(py, flat).reshape([n, metrics::N_METRICS])?;
+            d.set_item("metrics", rows)?;
+            d.set_item("names", metrics::metric_names())?;
+        }
+        Some(names) => {
+            let (flat, k) = py
+                .detach(|| metrics::select_columns(&out.metrics, &names))
+                .py_err()?;
+            d.set_item("metrics", PyArray1::from_vec(py, flat).reshape([n, k])?)?;
+            d.set_item("names", names)?;
+        }
+    }
     d.set_item("diverged", divergence_list(&out.divergence))?;
     if out.record_width > 0 {
         let flat: Vec<f64> = out.traces.into_iter().flatten().collect();

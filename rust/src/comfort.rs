@@ -31,6 +31,17 @@ pub fn metric_units() -> Vec<(String, Option<&'static str>)> {
         .collect()
 }
 
+/// Every metrics column with the group it is streamed in (`batch(metrics=...)` streams only
+/// the groups its columns need), in row order.
+#[pyfunction]
+pub fn metric_groups() -> Vec<(String, &'static str)> {
+    metrics::metric_names()
+        .into_iter()
+        .enumerate()
+        .map(|(i, n)| (n, metrics::column_group(i).name()))
+        .collect()
+}
+
 /// Complex analog response of an ISO 2631 weighting at frequencies `f` (Hz).
 #[pyfunction]
 pub fn weighting_response(

@@ -43,6 +43,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::control_plant, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::comfort_labels, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::metric_units, m)?)?;
+    m.add_function(wrap_pyfunction!(comfort::metric_groups, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::comfort_reaction, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::weighting_response, m)?)?;
     m.add_function(wrap_pyfunction!(comfort::weighting_apply, m)?)?;

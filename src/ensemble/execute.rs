@@ -159,7 +159,12 @@ impl Batch {
         let mut x0 = [[0.0; N_STATE]; 8];
         // A stationary start's comfort filters start stationary too (crate::march::metrics).
         let mut filters: Vec<Option<FilterStart>> = vec![None; T::LANES];
-        let plan = FilterStart::plan(self.dt)?;
+        // Only a batch that streams comfort, or a replay (its Run.comfort()), starts the
+        // filters: the car's start is the same bits with or without them.
+        let wants_filters = traces.is_some() || self.metric_groups.has(MetricGroup::Comfort);
+        let plan = wants_filters
+            .then(|| FilterStart::plan(self.dt))
+            .transpose()?;
         if let Some(mut gen) = scratch.generator.take() {
             scratch
                 .profiles
@@ -192,12 +197,18 @@ impl Batch {
                                 let inputs = kept_line_inputs(key, || {
                                     LineInputs::new(&lines, Some(dx), wheelbase)
                                 });
-                                resp.start_for_inputs(&inputs, speed, &plan)
+                                resp.start_for_inputs(&inputs, speed, plan.as_ref())
                             } else {
-                                resp.start_for_lines(&lines, Some(dx), speed, wheelbase, &plan)
+                                resp.start_for_lines(
+                                    &lines,
+                                    Some(dx),
+                                    speed,
+                                    wheelbase,
+                                    plan.as_ref(),
+                                )
                             };
                             x0[l] = x;
-                            filters[l] = Some(FilterStart::from_states(body));
+                            filters[l] = body.map(FilterStart::from_states);
                             Ok(())
                         }
                         Err(e) => Err(e.clone()),
@@ -222,9 +233,9 @@ impl Batch {
                     .map_err(|e| e.clone())?;
                 // The sine the tyres see (under a footprint: its amplitude times sinc).
                 let sine = seen.of(v).sine().expect("a sine road is seen as a sine");
-                let (x, body) = resp.start_for_sine(sine, speed, v.wheelbase(), &plan);
+                let (x, body) = resp.start_for_sine(sine, speed, v.wheelbase(), plan.as_ref());
                 x0[l] = x;
-                filters[l] = Some(FilterStart::from_states(body));
+                filters[l] = body.map(FilterStart::from_states);
             }
         } else if let BatchRoad::Fixed(road @ AnyRoad::Profile(_)) = &self.road {
             // From rest on a measured profile: on the heights under the wheels (see
@@ -263,7 +274,8 @@ impl Batch {
             .iter()
             .map(|&i| pick(&self.vehicles, i).static_wheel_load(G))
             .collect();
-        let settings = MetricSettings::new(self.seat.0, self.seat.1, self.warmup_steps(), self.dt)?;
+        let settings = MetricSettings::new(self.seat.0, self.seat.1, self.warmup_steps(), self.dt)?
+            .with_groups(self.metric_groups);
         let mut traces = traces;
         if let Some(tr) = traces.as_mut() {
             tr.filter_start = filters[0].clone();

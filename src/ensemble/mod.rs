@@ -22,7 +22,9 @@ use crate::error::{check_non_negative, check_positive, Error, Result};
 use crate::linear::{check_bump_stop_step, check_step};
 use crate::march::dynamics::{Coeffs, N_STATE};
 use crate::march::integrator::{Divergence, LaneRun, NoiseSpec};
-use crate::march::metrics::{FilterStart, LaneMetrics, MetricSettings, N_METRICS};
+use crate::march::metrics::{
+    FilterStart, LaneMetrics, MetricGroup, MetricGroups, MetricSettings, N_METRICS,
+};
 use crate::march::observe::{Observer, Sample};
 use crate::memo::memo;
 use crate::road::iso8608::{kept, Iso8608Generator, RandomRoad, RoadLines, TwoTrackProfile};
@@ -147,6 +149,9 @@ pub struct Batch {
     pub lanes: usize,
     /// Actuator limits and sensor noise, shared by every run (noise seeded per road).
     pub hardware: Hardware,
+    /// The groups of metric columns streamed ([`MetricGroups::of_columns`]); the others'
+    /// columns are NaN. [`MetricGroups::ALL`] gives the full row.
+    pub metric_groups: MetricGroups,
 }
 
 /// A finished batch: metrics rows in road order.

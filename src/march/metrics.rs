@@ -42,7 +42,165 @@ const BODY: [&str; 6] = [
     "roll_accel",
 ];
 
-/// Where comfort is read and from when.
+/// A group of metric columns streamed together: a batch streams only the groups its columns
+/// need ([`MetricGroups::of_columns`]). Each column's group is [`column_group`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum MetricGroup {
+    /// RMS and peak of heave, pitch, roll and their accelerations.
+    Body,
+    /// RMS and peak of each corner's travel, dynamic tyre load and actuator force, the
+    /// tyre-load ratios and the largest force.
+    Corners,
+    /// The actuators' mean and peak power, per corner and in total.
+    Power,
+    /// The ISO 2631-1 columns: the weighting filters and the seat's running statistics.
+    Comfort,
+    /// Time at the actuator's force limit: fractions, the longest run, events.
+    Saturation,
+    /// Lift-off and bump stops.
+    Limits,
+    /// The dampers' dissipated power and a semi-active damper's clipped share.
+    Dampers,
+}
+
+impl MetricGroup {
+    /// Every group, in row order of their first column.
+    pub const ALL: [MetricGroup; 7] = [
+        MetricGroup::Body,
+        MetricGroup::Corners,
+        MetricGroup::Power,
+        MetricGroup::Comfort,
+        MetricGroup::Saturation,
+        MetricGroup::Limits,
+        MetricGroup::Dampers,
+    ];
+
+    /// The group's name, as errors and `build_info` spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            MetricGroup::Body => "body",
+            MetricGroup::Corners => "corners",
+            MetricGroup::Power => "power",
+            MetricGroup::Comfort => "comfort",
+            MetricGroup::Saturation => "saturation",
+            MetricGroup::Limits => "limits",
+            MetricGroup::Dampers => "dampers",
+        }
+    }
+}
+
+/// A set of [`MetricGroup`]s. [`MetricGroup::Limits`] is in every set: its lift-off fraction
+/// is how a batch knows its linear tyres pulled (the model left its validity), whatever
+/// columns it shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct MetricGroups(u8);
+
+impl MetricGroups {
+    /// Every group: the full row.
+    pub const ALL: MetricGroups = MetricGroups(0x7f);
+    /// The groups streamed whatever is asked for.
+    pub const ALWAYS: MetricGroups = MetricGroups(1 << MetricGroup::Limits as u8);
+
+    /// Whether `g` is streamed.
+    #[inline(always)]
+    pub fn has(self, g: MetricGroup) -> bool {
+        self.0 & (1 << g as u8) != 0
+    }
+
+    /// This set and `g`.
+    pub fn with(self, g: MetricGroup) -> Self {
+        MetricGroups(self.0 | 1 << g as u8)
+    }
+
+    /// The groups that the columns `names` (names of [`metric_names`]) need, and
+    /// [`Self::ALWAYS`]. An error naming `metrics` for a name that is no column.
+    pub fn of_columns<S: AsRef<str>>(names: &[S]) -> Result<Self> {
+        let mut g = MetricGroups::ALWAYS;
+        for i in column_indices(names)? {
+            g = g.with(column_group(i));
+        }
+        Ok(g)
+    }
+
+    /// The groups' names, in [`MetricGroup::ALL`]'s order.
+    pub fn names(self) -> Vec<&'static str> {
+        MetricGroup::ALL
+            .iter()
+            .filter(|&&g| self.has(g))
+            .map(|g| g.name())
+            .collect()
+    }
+}
+
+/// The group of each column of a metrics row, in row order: runs of (group, columns).
+const COLUMN_SPANS: [(MetricGroup, usize); 9] = [
+    (MetricGroup::Body, 12),
+    (MetricGroup::Corners, 28),
+    (MetricGroup::Power, 8),
+    (MetricGroup::Corners, 1),
+    (MetricGroup::Power, 2),
+    (MetricGroup::Comfort, 10),
+    (MetricGroup::Saturation, 12),
+    (MetricGroup::Limits, 12),
+    (MetricGroup::Dampers, 8),
+];
+
+const COLUMN_GROUPS: [MetricGroup; N_METRICS] = {
+    let mut out = [MetricGroup::Body; N_METRICS];
+    let (mut span, mut i) = (0, 0);
+    while span < COLUMN_SPANS.len() {
+        let (g, n) = COLUMN_SPANS[span];
+        let mut j = 0;
+        while j < n {
+            out[i] = g;
+            i += 1;
+            j += 1;
+        }
+        span += 1;
+    }
+    assert!(i == N_METRICS, "the spans cover the row");
+    out
+};
+
+/// Where each of `names` is in a metrics row; an error naming `metrics` for a name that is no
+/// column.
+fn column_indices<S: AsRef<str>>(names: &[S]) -> Result<Vec<usize>> {
+    let all = metric_names();
+    names
+        .iter()
+        .map(|n| {
+            let n = n.as_ref();
+            all.iter().position(|m| m == n).ok_or_else(|| {
+                crate::error::Error::invalid(
+                    "metrics",
+                    format!("{n:?}"),
+                    "names of metric columns (damperx.metric_names())",
+                )
+            })
+        })
+        .collect()
+}
+
+/// The columns `names` (names of [`metric_names`]) of every row, row by row, and how many
+/// there are per row. An error naming `metrics` for a name that is no column.
+pub fn select_columns<S: AsRef<str>>(
+    rows: &[[f64; N_METRICS]],
+    names: &[S],
+) -> Result<(Vec<f64>, usize)> {
+    let idx = column_indices(names)?;
+    let flat = rows
+        .iter()
+        .flat_map(|r| idx.iter().map(move |&i| r[i]))
+        .collect();
+    Ok((flat, idx.len()))
+}
+
+/// The group of column `i` of a metrics row (`i < N_METRICS`).
+pub fn column_group(i: usize) -> MetricGroup {
+    COLUMN_GROUPS[i]
+}
+
+/// Where comfort is read, from when, and which groups of columns are streamed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MetricSettings {
     /// Seat position ahead of the CG, m.
@@ -53,6 +211,8 @@ pub struct MetricSettings {
     pub warmup_steps: usize,
     /// Sample interval, s.
     pub dt: f64,
+    /// The groups streamed; the columns of the others are NaN.
+    pub groups: MetricGroups,
 }
 
 /// Where the comfort filters start: each filter's `(s1, s2)` per section at sample 0. The
@@ -158,7 +318,16 @@ impl MetricSettings {
             seat_y,
             warmup_steps,
             dt,
+            groups: MetricGroups::ALL,
         })
+    }
+
+    /// These settings streaming only `groups` (and [`MetricGroups::ALWAYS`]).
+    pub fn with_groups(self, groups: MetricGroups) -> Self {
+        MetricSettings {
+            groups: MetricGroups(groups.0 | MetricGroups::ALWAYS.0),
+            ..self
+        }
     }
 }
 
@@ -425,6 +594,11 @@ impl<T: Real> LaneMetrics<T> {
     /// CG (m/s^2, rad/s^2).
     #[inline(always)]
     fn comfort_sample(&mut self, k: usize, heave: T, pitch: T, roll: T) -> bool {
+        if !self.settings.groups.has(MetricGroup::Comfort) {
+            let measured = k >= self.settings.warmup_steps;
+            self.n += measured as usize;
+            return measured;
+        }
         let seat = heave - self.seat_x * pitch + self.seat_y * roll;
         let seat_w = self.wk.step(seat);
         let pitch_w = self.we_pitch.step(pitch);
@@ -518,6 +692,14 @@ impl<T: Real> LaneMetrics<T> {
                 for c in 0..4 {
                     put(self.clip_count[c].lane(l) / n);
                 }
+                let groups = self.settings.groups;
+                if groups != MetricGroups::ALL {
+                    for (v, g) in row.iter_mut().zip(COLUMN_GROUPS) {
+                        if !groups.has(g) {
+                            *v = f64::NAN;
+                        }
+                    }
+                }
                 row
             })
             .collect()
@@ -553,43 +735,52 @@ impl<T: Real> Observer<T> for LaneMetrics<T> {
         if !measured {
             return;
         }
-        let body = [x[0], x[2], x[4], dx[1], dx[3], dx[5]];
-        for b in 0..6 {
-            self.body_sq[b] = self.body_sq[b] + body[b] * body[b];
-            self.body_peak[b] = self.body_peak[b].max(body[b].abs());
+        let groups = self.settings.groups;
+        if groups.has(MetricGroup::Body) {
+            let body = [x[0], x[2], x[4], dx[1], dx[3], dx[5]];
+            for b in 0..6 {
+                self.body_sq[b] = self.body_sq[b] + body[b] * body[b];
+                self.body_peak[b] = self.body_peak[b].max(body[b].abs());
+            }
         }
         let travel = p.suspension_travel(x);
-        let corner = [travel, tyre, *forces];
-        for q in 0..3 {
-            for c in 0..4 {
-                let v = corner[q][c];
-                self.corner_sq[q][c] = self.corner_sq[q][c] + v * v;
-                self.corner_peak[q][c] = self.corner_peak[q][c].max(v.abs());
+        if groups.has(MetricGroup::Corners) {
+            let corner = [travel, tyre, *forces];
+            for q in 0..3 {
+                for c in 0..4 {
+                    let v = corner[q][c];
+                    self.corner_sq[q][c] = self.corner_sq[q][c] + v * v;
+                    self.corner_peak[q][c] = self.corner_peak[q][c].max(v.abs());
+                }
             }
         }
         let vel = p.suspension_velocity(x);
-        let mut total = T::splat(0.0);
-        for c in 0..4 {
-            let pw = forces[c] * vel[c];
-            self.power_sum[c] = self.power_sum[c] + pw;
-            self.power_peak[c] = self.power_peak[c].max(pw.abs());
-            total = total + pw;
-        }
-        self.total_power_sum = self.total_power_sum + total;
-        self.total_power_peak = self.total_power_peak.max(total.abs());
-        if p.has_dampers() {
-            let passive = p.damper_force(&vel);
+        if groups.has(MetricGroup::Power) {
+            let mut total = T::splat(0.0);
             for c in 0..4 {
-                self.damper_power_sum[c] = self.damper_power_sum[c] + passive[c] * vel[c];
+                let pw = forces[c] * vel[c];
+                self.power_sum[c] = self.power_sum[c] + pw;
+                self.power_peak[c] = self.power_peak[c].max(pw.abs());
+                total = total + pw;
             }
+            self.total_power_sum = self.total_power_sum + total;
+            self.total_power_peak = self.total_power_peak.max(total.abs());
         }
-        if p.has_semi_active() {
-            for c in 0..4 {
-                let u = s.demand[c];
-                let nearest = p.semi_active_nearest(u, vel[c]).unwrap_or(u);
-                let off = (u - nearest).abs().gt_select(zero, one, zero);
-                self.clip_count[c] = self.clip_count[c] + off;
-                self.damper_power_sum[c] = self.damper_power_sum[c] - forces[c] * vel[c];
+        if groups.has(MetricGroup::Dampers) {
+            if p.has_dampers() {
+                let passive = p.damper_force(&vel);
+                for c in 0..4 {
+                    self.damper_power_sum[c] = self.damper_power_sum[c] + passive[c] * vel[c];
+                }
+            }
+            if p.has_semi_active() {
+                for c in 0..4 {
+                    let u = s.demand[c];
+                    let nearest = p.semi_active_nearest(u, vel[c]).unwrap_or(u);
+                    let off = (u - nearest).abs().gt_select(zero, one, zero);
+                    self.clip_count[c] = self.clip_count[c] + off;
+                    self.damper_power_sum[c] = self.damper_power_sum[c] - forces[c] * vel[c];
+                }
             }
         }
         if !s.plain && p.has_travel_limit() {
@@ -600,7 +791,7 @@ impl<T: Real> Observer<T> for LaneMetrics<T> {
             }
         }
         let limit = p.saturation();
-        if !s.plain && p.has_saturation() {
+        if !s.plain && p.has_saturation() && groups.has(MetricGroup::Saturation) {
             for c in 0..4 {
                 let at = forces[c].at_limit(limit);
                 // A new event where this sample saturates and the previous did not (run was 0).

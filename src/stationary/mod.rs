@@ -382,15 +382,15 @@ impl StationaryResponse {
     /// [`Self::state_for_inputs`], and the stationary states of `plan`'s filters driven by
     /// the body accelerations at the CG (heave m/s^2, pitch and roll rad/s^2, the plan's three
     /// signals): [`crate::march::metrics::FilterStart`] starts the comfort filters from them. Per
-    /// channel, per section `(s1, s2)`.
+    /// channel, per section `(s1, s2)`; without a plan, none (the state is the same bits
+    /// either way).
     pub fn start_for_inputs(
         &self,
         inputs: &LineInputs,
         speed: f64,
-        plan: &FilterPlan,
-    ) -> ([f64; N_STATE], FilterStates) {
-        let (x, f) = self.state_and_filters(inputs.inputs.iter().copied(), speed, Some(plan));
-        (x, f.expect("a plan gives states"))
+        plan: Option<&FilterPlan>,
+    ) -> ([f64; N_STATE], Option<FilterStates>) {
+        self.state_and_filters(inputs.inputs.iter().copied(), speed, plan)
     }
 
     /// [`Self::start_for_inputs`] straight from the lines.
@@ -400,11 +400,9 @@ impl StationaryResponse {
         grid_dx: Option<f64>,
         speed: f64,
         wheelbase: f64,
-        plan: &FilterPlan,
-    ) -> ([f64; N_STATE], FilterStates) {
-        let lines = line_inputs(lines, grid_dx, wheelbase);
-        let (x, f) = self.state_and_filters(lines, speed, Some(plan));
-        (x, f.expect("a plan gives states"))
+        plan: Option<&FilterPlan>,
+    ) -> ([f64; N_STATE], Option<FilterStates>) {
+        self.state_and_filters(line_inputs(lines, grid_dx, wheelbase), speed, plan)
     }
 
     /// [`Self::state_for_sine`] with the filters' states, as [`Self::start_for_inputs`].
@@ -413,11 +411,9 @@ impl StationaryResponse {
         road: &SineRoad,
         speed: f64,
         wheelbase: f64,
-        plan: &FilterPlan,
-    ) -> ([f64; N_STATE], FilterStates) {
-        let line = std::iter::once(sine_line(road, wheelbase));
-        let (x, f) = self.state_and_filters(line, speed, Some(plan));
-        (x, f.expect("a plan gives states"))
+        plan: Option<&FilterPlan>,
+    ) -> ([f64; N_STATE], Option<FilterStates>) {
+        self.state_and_filters(std::iter::once(sine_line(road, wheelbase)), speed, plan)
     }
 
     /// `Re sum (i w I - A)^-1 B u(w)` over lines `(n, corner inputs)` (see the module docs).
@@ -638,9 +634,11 @@ mod tests {
             // against those from each line's direct solve (Q's rows), 1e-9 of each channel.
             let plan = crate::march::metrics::FilterStart::plan(1e-3).unwrap();
             let dx = Some(road.grid_dx());
-            let (x, got) = resp.start_for_lines(&lines, dx, 20.0, car.wheelbase(), &plan);
+            let (x, got) = resp.start_for_lines(&lines, dx, 20.0, car.wheelbase(), Some(&plan));
+            let got = got.expect("a plan gives states");
             assert_eq!(x, resp.state_for_lines(&lines, dx, 20.0, car.wheelbase()));
-            let (_, want) = direct.start_for_lines(&lines, dx, 20.0, car.wheelbase(), &plan);
+            let (_, want) = direct.start_for_lines(&lines, dx, 20.0, car.wheelbase(), Some(&plan));
+            let want = want.expect("a plan gives states");
             for (g, w) in got.iter().zip(&want) {
                 let scale = w.iter().flatten().map(|v| v * v).sum::<f64>().sqrt();
                 assert!(scale > 0.0);

@@ -37,5 +37,6 @@ pub fn paper_lmfc(road: BatchRoad) -> Batch {
         decimate: 1,
         lanes: 8,
         hardware: Default::default(),
+        metric_groups: damperx::march::metrics::MetricGroups::ALL,
     }
 }

@@ -3,6 +3,7 @@
 
 use damperx::{
     ensemble::{Batch, BatchRoad, Quantity},
+    march::metrics::MetricGroups,
     stationary::Start,
 };
 use pyo3::prelude::*;
@@ -38,9 +39,17 @@ pub struct BatchSpec<'py> {
     lanes: usize,
     #[pyo3(default)]
     hardware: Option<HardwareSpec>,
+    /// The metric columns to stream and return, in this order (`None`: every column).
+    #[pyo3(default)]
+    metrics: Option<Vec<String>>,
 }
 
 impl BatchSpec<'_> {
+    /// The metric columns asked for (`None`: every column).
+    pub fn metric_columns(&self) -> Option<Vec<String>> {
+        self.metrics.clone()
+    }
+
     /// The engine's batch (not yet validated as a whole: see `Batch::validate`).
     pub fn build(self) -> PyResult<Batch> {
         let road = match self.road.cast::<NativeRoad>() {
@@ -70,6 +79,10 @@ impl BatchSpec<'_> {
             decimate: self.decimate,
             lanes: self.lanes,
             hardware: HardwareSpec::build_or_ideal(self.hardware)?,
+            metric_groups: match &self.metrics {
+                Some(names) => MetricGroups::of_columns(names).py_err()?,
+                None => MetricGroups::ALL,
+            },
         };
         if self.warmup.is_none() {
             batch.warmup = batch.default_warmup();
