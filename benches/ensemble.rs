@@ -1,9 +1,9 @@
-//! Criterion benches of the ensemble kernel, per road-step, on the portable lane types (plain
-//! f64 and SSE2 f64x2): the bare closed-loop RK4 march over a generated ISO 8608 class C road,
-//! the same with the streamed metrics, and road generation alone. `cargo bench --bench
-//! ensemble`. The dispatched AVX2/AVX-512 kernel is timed through `Batch` by
+//! Criterion benches of the ensemble kernel, per road-step, on the one-road lane type every
+//! instruction set has (plain `f64`): the bare closed-loop RK4 march over a generated ISO 8608
+//! class C road, the same with the streamed metrics, and road generation alone. `cargo bench
+//! --bench ensemble`. The dispatched AVX2/AVX-512 kernel is timed through `Batch` by
 //! `examples/canonical_batch.rs` and `benches/bench_batch.py` (each further lane type here
-//! would be two more copies of the kernel to compile).
+//! would be two more copies of the kernel to compile in this binary).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
@@ -16,7 +16,7 @@ use damperx::road::iso8608::{
     Coherence, Iso8608, Iso8608Generator, RandomRoad, RoadClass, RoadLines, TwoTrackProfile,
     DEFAULT_ROAD_LENGTH,
 };
-use damperx::simd::{f64x2, Real};
+use damperx::simd::Real;
 use damperx::vehicle::G;
 use damperx::{Controller, Lmfc, Vehicle};
 
@@ -95,7 +95,6 @@ fn bench_kernel(c: &mut Criterion) {
             };
         }
         lanes!(f64, 1);
-        lanes!(f64x2, 2);
         g.finish();
     }
 }

@@ -137,9 +137,10 @@ fn a_lane_of_different_cars_is_each_car_alone() {
         Controller::Passive,
         Controller::Lmfc(Lmfc::design(20.0, 5.0, -80.0, 80.0, -17.1).unwrap()),
     ] {
-        lanes_equal_single::<f64x8>(&cars, &ctrl);
+        // One lane type (each is another copy of the derivative in this binary): eight cars
+        // as two lanes of four; every engine lane type is checked against f64 in tests/simd.rs.
+        lanes_equal_single::<f64x4>(&cars[..4], &ctrl);
         lanes_equal_single::<f64x4>(&cars[4..], &ctrl);
-        lanes_equal_single::<f64x2>(&cars[1..3], &ctrl);
     }
 }
 
