@@ -7,17 +7,17 @@ cd "$(dirname "$0")/.."
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 # One release build serves the engine's tests and the wheel: cargo builds the dependencies,
-# the engine and every test binary at once (both cores), then maturin packs the wheel from the
-# same engine (the same profile and features, see rust/Cargo.toml), compiling only the
-# binding. After the README's first command (`pip install .`, the same in-tree build) the
-# engine is already built and both steps reuse it.
+# the engine and every test binary at once (both cores), the tests run, then maturin packs the
+# wheel from the same engine (the same profile and features, see rust/Cargo.toml), compiling
+# only the binding (pyo3 again, for the interpreter maturin names). After the README's first
+# command (`pip install .`, the same in-tree build) the engine is already built and reused.
 cargo test --release --workspace --all-targets --no-run
+cargo test --release --workspace
+cargo test --release --workspace --benches
 python3 -m pip wheel --quiet --no-deps -w "$work/wheels" .
 wheel="$(ls "$work"/wheels/damperx-*.whl)"
 python3 -m pip install --quiet --force-reinstall --no-deps "$wheel"
 python3 -m pip install --quiet "$wheel[test]"
-cargo test --release --workspace
-cargo test --release --workspace --benches
 # The README's first command installs `pip install .`, nothing else: its sweep must run there.
 python3 -m venv "$work/clean"
 "$work/clean/bin/python" -m pip install --quiet "$wheel"
