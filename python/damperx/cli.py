@@ -105,7 +105,9 @@ def _sweep(args: argparse.Namespace) -> int:
               f"the summary's refused column says why), e.g. point {first}: "
               f"{study.refused[first]}")  # fmt: skip
     varying = [c for c in study.parameter_columns if res.summary[c].nunique(dropna=False) > 1]
-    cols = ["point", *varying, "seat_aw_mean", "force_peak_max", "travel_peak_max"]
+    shown = ["seat_aw_mean", "force_peak_max", "travel_peak_max"]
+    # a study of a few columns ([run] metrics) shows those it has
+    cols = ["point", *varying, *(c for c in shown if c in res.summary.columns)]
     if res.n_refused:
         cols.append("refused")
     table = res.summary[cols].head(args.show)

@@ -238,3 +238,28 @@ def test_tyre_warning_names_the_worst_point_and_road():
     worst = f"liftoff_fraction_{dx.CORNERS[corner]} = {frac[row, corner]:.3g}"
     want = f"{worst} on point {p}, road {r}"
     assert want in msg, msg
+
+
+@tyre_pulls
+def test_a_sweep_of_a_few_metrics_stores_those_columns(tmp_path) -> None:
+    # [run] metrics: the sweep streams only those columns' groups (batch(metrics=...)); its
+    # rows are the full sweep's values, bit for bit (compared with: the same sweep of every
+    # column), and a store made with other metrics is another study.
+    cfg = {"controller": {"type": "pd", "kd": [2.0, 6.0]}, "road": {"type": "iso8608"},
+           "run": {"duration": 1.0, "n_roads": 4, "seed": 2}}  # fmt: skip
+    few = ["seat_aw", "tyre_load_rms_fl"]
+    full = dx.sweep(cfg, progress=False)
+    part = dx.sweep({**cfg, "run": {**cfg["run"], "metrics": few}}, progress=False,
+                    store=tmp_path / "s")  # fmt: skip
+    for m in few:
+        np.testing.assert_array_equal(part.rows[m].to_numpy(), full.rows[m].to_numpy())
+        np.testing.assert_array_equal(part.summary[f"{m}_mean"], full.summary[f"{m}_mean"])
+    assert "heave_rms" not in part.rows.columns and "comfort" not in part.rows.columns
+    assert "heave_rms_mean" not in part.summary.columns
+    with pytest.raises(dx.StoreMismatchError, match="run.metrics"):
+        dx.sweep({**cfg, "run": {**cfg["run"], "metrics": ["seat_aw"]}}, progress=False,
+                 store=tmp_path / "s")  # fmt: skip
+    for bad in ([], ["seat_aw", "nope"], "seat_aw"):
+        with pytest.raises(dx.ParameterError) as e:
+            dx.Study({**cfg, "run": {**cfg["run"], "metrics": bad}})
+        assert e.value.parameter == "run.metrics"

@@ -128,9 +128,10 @@ import numpy as np
 
 from .. import _native
 from ..controllers import LMFC, PD, Groundhook, Hybrid, LTIController, Passive, Skyhook
-from ..errors import param_error
+from ..errors import ParameterError, param_error
 from ..actuator import Actuator, SemiActiveDamper, SensorNoise
 from ..roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
+from ..spec import metric_columns
 from ..units import metric_unit
 from ..vehicle import DAMPER_FIELDS, PER_AXLE, Vehicle
 from .sampling import SAMPLERS
@@ -315,6 +316,9 @@ def config_help() -> str:
         if fields:
             rows.append(("", f"{kind}: {keys('road', fields)}"))
     rows += [("[run]", keys("run", _RUN_AXES)),
+             ("", "metrics (list of column names, damperx.METRIC_NAMES: only those are "
+                  "computed and stored, with diverged, divergence and the lift-off fractions "
+                  "the validity warning reads; default every column)"),
              ("", "single values: " + keys("run", _RUN_SCALARS) + "; n_roads is required; "
                   "on_refused = " + " | ".join(f'"{v}"' for v in ON_REFUSED) + " (a point "
                   "the engine refuses, e.g. an unstable loop, is recorded in the refused "
@@ -557,8 +561,17 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
             out["run"][key] = _spec(f"run.{key}", value, _RUN_AXES[key], linked=linked)
         elif key in _RUN_SCALARS:
             out["run"][key] = _spec(f"run.{key}", value, _RUN_SCALARS[key], axis_ok=False)
+        elif key == "metrics":  # one list of columns, never an axis
+            if not isinstance(value, list) or not value:
+                raise param_error("run.metrics", f"{value!r} is invalid: expected a non-empty "
+                                  "list of metrics column names", keyed=True)  # fmt: skip
+            try:
+                metric_columns(value)
+            except ParameterError as e:
+                raise param_error("run.metrics", str(e).split(": ", 1)[-1], keyed=True) from None
+            out["run"]["metrics"] = list(value)
         else:
-            allowed_run = sorted({**_RUN_AXES, **_RUN_SCALARS})
+            allowed_run = sorted({**_RUN_AXES, **_RUN_SCALARS, "metrics": None})
             raise param_error(
                 f"run.{key}",
                 f"unknown key (expected one of {allowed_run})",

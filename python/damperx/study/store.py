@@ -418,8 +418,9 @@ def chunk_table(study: Study, task: dict[str, Any], result: dict[str, Any]) -> A
             cols[name] = pa.array(np.asarray(v, dtype=bool))
         else:
             cols[name] = pa.array(np.asarray(v, dtype=np.float64))
-    travel = np.column_stack([res[f"travel_peak_{c}"] for c in CORNERS])
-    cols["travel_peak"] = pa.array(travel.max(axis=1))
+    corners = [f"travel_peak_{c}" for c in CORNERS]
+    if all(c in res for c in corners):  # not in a study of other columns ([run] metrics)
+        cols["travel_peak"] = pa.array(np.column_stack([res[c] for c in corners]).max(axis=1))
     return pa.table(cols)
 
 

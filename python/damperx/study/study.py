@@ -6,8 +6,8 @@ picklable chunk tasks for the workers.
 
 A point's key (:attr:`Study.point_keys`) is the SHA-256 of what its results depend on: the
 car, the controller (an LTI design by its matrices' content), the road (a measured profile by
-its file's content), speed, duration, step, warm-up, seat, actuator, sensor noise and the
-master seed. A (point, road) run is identified by its point's key and its road number, and
+its file's content), speed, duration, step, warm-up, seat, actuator, sensor noise, the
+master seed and, when ``[run] metrics`` names them, the columns kept. A (point, road) run is identified by its point's key and its road number, and
 its metrics depend on nothing else (the engine's determinism contract: any chunking, thread
 count, lane width or batch composition gives the same bits), which is what lets a store grow.
 """
@@ -737,6 +737,8 @@ class Study:
         what = {"car": dataclasses.asdict(car), "controller": controller, "road": road,
                 "speed": pt["speed"], "duration": duration, "dt": dt, "warmup": warmup,
                 "seat": [seat_x, seat_y], "hardware": hw, "seed": self.seed}  # fmt: skip
+        if "metrics" in self.config["run"]:  # its columns are a part of its results
+            what["metrics"] = self.config["run"]["metrics"]
         text = json.dumps(what, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:32]
 
@@ -812,6 +814,7 @@ class Study:
             "seat": (p0["seat_x"], p0["seat_y"]),
             "actuator": _actuator_task(actuator),
             "sensor_noise": None if noise is None else dataclasses.asdict(noise),
+            "metrics": self.config["run"].get("metrics"),
         }
 
     def __repr__(self) -> str:

@@ -74,6 +74,7 @@ def _run_call(call: dict[str, Any], threads: int | None) -> Any:
         actuator=_build_actuator(act),
         sensor_noise=None if noise is None else SensorNoise(**noise),
         warn=False,  # the sweep warns once, from its own thread, naming the point
+        metrics=call.get("metrics"),
     )
     return b
 
@@ -98,6 +99,8 @@ def run_chunk(task: dict[str, Any]) -> dict[str, Any]:
     rows = np.concatenate([b._rows for b in batches])
     cols = {name: rows[:, j] for j, name in enumerate(names)}
     extra = [b._presentation() for b in batches]
+    shown = batches[0]._shown  # [run] metrics: the comfort label only when named
     for k, name in enumerate(("comfort", "diverged", "divergence")):
-        cols[name] = np.concatenate([e[k] for e in extra])
+        if shown is None or name in shown:
+            cols[name] = np.concatenate([e[k] for e in extra])
     return {"chunk": task["chunk"], "columns": cols, "names": list(cols)}
