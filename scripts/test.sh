@@ -24,4 +24,6 @@ python3 -m venv "$work/clean"
 (cd "$work" && "$work/clean/bin/damperx" sweep --example > study.toml \
   && "$work/clean/bin/damperx" sweep study.toml --store results/ --no-progress --show 3)
 bash scripts/docs.sh "$work/api"
-python3 -m pytest -q
+# One worker per core (pytest-xdist): the suite is mostly small batches whose Python side runs
+# on one core.
+python3 -m pytest -q -n auto
