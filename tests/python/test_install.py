@@ -24,7 +24,7 @@ def _name(req: str) -> str:
 
 #: Import names of the distributions that only an extra brings.
 _IMPORT_NAME = {"dask": ["dask", "distributed"], "xarray": ["xarray"], "pdoc": ["pdoc"],
-                "pytest": ["pytest", "_pytest"], "mypy": ["mypy"],
+                "pytest": ["pytest", "_pytest"], "pytest-xdist": ["xdist"], "mypy": ["mypy"],
                 "import-linter": ["importlinter", "grimp"], "control": ["control"],
                 "numba": ["numba"], "jax": ["jax"], "jaxlib": ["jaxlib"]}  # fmt: skip
 
