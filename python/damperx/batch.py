@@ -17,7 +17,9 @@ from .facts import METRIC_NAMES
 from .labelled import Traces, batch_dataset
 from .run import CORNERS, Run, _warn_liftoff
 from .seeding import SeedLike
-from .spec import DEFAULT_SEAT, RECORDABLE, _int, batch_spec, divergence_text, naming_dt
+from .spec import (
+    DEFAULT_SEAT, FRAME_COLUMNS, RECORDABLE, _int, batch_spec, divergence_text, naming_dt,
+)
 from .summary import summary_table
 from .units import Units, units_of
 from .vehicle import Vehicle
@@ -130,7 +132,7 @@ class Batch:
         import pandas as pd
 
         shown = self._shown or []
-        presented = dict(zip(("comfort", "diverged", "divergence"), self._presentation()))
+        presented = dict(zip(FRAME_COLUMNS, self._presentation()))
         data = {n: presented[n] if n in presented else self._rows[:, self._names.index(n)]
                 for n in shown}  # fmt: skip
         df = pd.DataFrame(data, index=roads)
@@ -215,7 +217,7 @@ def _frame_labels(names: tuple[str, ...]) -> tuple[Any, Units]:
     import pandas as pd
 
     columns = pd.Index(names)
-    return columns, Units(units_of([*names, "comfort", "diverged", "divergence"]))
+    return columns, Units(units_of([*names, *FRAME_COLUMNS]))
 
 
 def batch(

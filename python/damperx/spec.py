@@ -25,42 +25,44 @@ from .units import current_name
 from .vehicle import Vehicle
 
 __all__ = ["DEFAULT_SEAT", "RECORDABLE", "hardware_spec", "batch_spec", "divergence_text",
-           "nonstationary_text", "dt_error", "naming_dt", "metric_columns"]  # fmt: skip
+           "nonstationary_text", "dt_error", "naming_dt", "metric_columns", "FRAME_COLUMNS"]  # fmt: skip
 
-#: Columns of a metrics frame that the engine does not stream: the comfort label (from
-#: ``comfort_level``) and the divergence flag and reason (always in the frame).
-_FRAME_COLUMNS = ("comfort", "diverged", "divergence")
+#: Columns of a metrics frame that the engine does not stream, in the order
+#: ``Batch._presentation`` gives them: the comfort label (from ``comfort_level``) and the
+#: divergence flag and reason (always in the frame).
+FRAME_COLUMNS = ("comfort", "diverged", "divergence")
 
 
 def metric_columns(
-    metrics: Any, stacklevel: int = 4
+    metrics: Any, stacklevel: int = 4, name: str = "metrics"
 ) -> tuple[list[str], list[str]] | tuple[None, None]:
     """``batch(metrics=...)`` checked: the columns the frame shows (the names given, old
     spellings renamed, duplicates dropped, ``diverged`` and ``divergence`` always) and the
     engine columns to stream for them, which add ``comfort_level`` under the ``comfort``
     label and the ``liftoff_fraction_*`` the model-validity check reads. ``(None, None)``
-    for every column."""
+    for every column. Errors name ``name`` (a study's ``run.metrics``)."""
     if metrics is None:
         return None, None
     if isinstance(metrics, str):
         metrics = [metrics]
     if not isinstance(metrics, Sequence) or not metrics:
         raise param_error(
-            "metrics",
-            f"metrics = {metrics!r} is invalid: expected a non-empty list of column names "
+            name,
+            f"{name} = {metrics!r} is invalid: expected a non-empty list of column names "
             "(damperx.METRIC_NAMES, or 'comfort')",
         )
     shown: list[str] = []
     for m in metrics:
-        name = current_name(m, stacklevel)
-        if not isinstance(name, str) or (name not in METRIC_GROUPS and name not in _FRAME_COLUMNS):
+        column = current_name(m, stacklevel)
+        if not isinstance(column, str) or (column not in METRIC_GROUPS
+                                           and column not in FRAME_COLUMNS):  # fmt: skip
             raise param_error(
-                "metrics",
-                f"metrics: {m!r} is not a metrics column (damperx.METRIC_NAMES lists the "
+                name,
+                f"{name}: {m!r} is not a metrics column (damperx.METRIC_NAMES lists the "
                 "engine's; 'comfort' is the ISO 2631 label)",
             )
-        if name not in shown:
-            shown.append(name)
+        if column not in shown:
+            shown.append(column)
     for flag in ("diverged", "divergence"):
         if flag not in shown:
             shown.append(flag)

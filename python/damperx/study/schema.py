@@ -128,7 +128,7 @@ import numpy as np
 
 from .. import _native
 from ..controllers import LMFC, PD, Groundhook, Hybrid, LTIController, Passive, Skyhook
-from ..errors import ParameterError, param_error
+from ..errors import param_error
 from ..actuator import Actuator, SemiActiveDamper, SensorNoise
 from ..roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
 from ..spec import metric_columns
@@ -565,10 +565,7 @@ def _normalise(raw: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
             if not isinstance(value, list) or not value:
                 raise param_error("run.metrics", f"{value!r} is invalid: expected a non-empty "
                                   "list of metrics column names", keyed=True)  # fmt: skip
-            try:
-                metric_columns(value)
-            except ParameterError as e:
-                raise param_error("run.metrics", str(e).split(": ", 1)[-1], keyed=True) from None
+            metric_columns(value, name="run.metrics")
             out["run"]["metrics"] = list(value)
         else:
             allowed_run = sorted({**_RUN_AXES, **_RUN_SCALARS, "metrics": None})

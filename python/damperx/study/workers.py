@@ -14,6 +14,7 @@ import numpy as np
 from ..batch import _run_batch
 from ..actuator import SensorNoise
 from ..roads import ProfileRoad
+from ..spec import FRAME_COLUMNS
 from ..vehicle import Vehicle
 from .schema import _ACTUATOR_CLASS, _CONTROLLER_CLASS, _ROAD_CLASS, _section_from_object
 
@@ -100,7 +101,7 @@ def run_chunk(task: dict[str, Any]) -> dict[str, Any]:
     cols = {name: rows[:, j] for j, name in enumerate(names)}
     extra = [b._presentation() for b in batches]
     shown = batches[0]._shown  # [run] metrics: the comfort label only when named
-    for k, name in enumerate(("comfort", "diverged", "divergence")):
+    for k, name in enumerate(FRAME_COLUMNS):
         if shown is None or name in shown:
             cols[name] = np.concatenate([e[k] for e in extra])
     return {"chunk": task["chunk"], "columns": cols, "names": list(cols)}
