@@ -260,14 +260,27 @@ mod x86 {
         unsafe fn enter<K: Task>(task: K) -> K::Output;
     }
 
-    #[target_feature(enable = "avx,avx2")]
-    pub(super) unsafe fn in_avx2<K: Task>(task: K) -> K::Output {
-        task.run()
+    // Each instruction set's entry in a module of its own: rustc places a generic function's
+    // copies in the codegen unit of the module that defines it, and the whole kernel is
+    // inlined into these entries, so two modules let the AVX2 and AVX-512 kernels (and the
+    // plain `f64` one, in the march's module) compile on different cores.
+    pub(super) use avx2::in_avx2;
+    pub(super) use avx512::in_avx512;
+
+    mod avx2 {
+        use super::Task;
+        #[target_feature(enable = "avx,avx2")]
+        pub(crate) unsafe fn in_avx2<K: Task>(task: K) -> K::Output {
+            task.run()
+        }
     }
 
-    #[target_feature(enable = "avx,avx2,avx512f")]
-    pub(super) unsafe fn in_avx512<K: Task>(task: K) -> K::Output {
-        task.run()
+    mod avx512 {
+        use super::Task;
+        #[target_feature(enable = "avx,avx2,avx512f")]
+        pub(crate) unsafe fn in_avx512<K: Task>(task: K) -> K::Output {
+            task.run()
+        }
     }
 
     impl Reg for __m256d {
