@@ -3,7 +3,7 @@
 //! amplitudes scaled by the road grid's interpolant where the road is evaluated on a grid.
 
 use super::C;
-use crate::road::iso8608::{sinc, RoadLines};
+use crate::road::iso8608::RoadLines;
 use crate::road::SineRoad;
 
 /// A sine road as one line: `A sin(theta) = Re(-i A e^{i theta})`, the right track lagging by
@@ -19,9 +19,54 @@ pub(super) fn sine_line(road: &SineRoad, wheelbase: f64) -> (f64, [C; 4]) {
 /// left and right as they are, the rear ones delayed by the wheelbase (m), `e = exp(-2 pi i n
 /// L)`.
 pub(super) fn corners(n: f64, zl: C, zr: C, wheelbase: f64) -> [C; 4] {
-    let (s, c) = (-2.0 * std::f64::consts::PI * n * wheelbase).sin_cos();
-    let e = C::new(c, s);
+    delayed(zl, zr, exp_i(-2.0 * std::f64::consts::PI * n * wheelbase))
+}
+
+/// `exp(i theta)`.
+fn exp_i(theta: f64) -> C {
+    let (s, c) = theta.sin_cos();
+    C::new(c, s)
+}
+
+/// The corners' inputs of a line whose rear delay is `e`.
+fn delayed(zl: C, zr: C, e: C) -> [C; 4] {
     [zl, zr, zl * e, zr * e]
+}
+
+/// Lines between two exact evaluations of [`Phases`].
+const EXACT_EVERY: usize = 64;
+
+/// `exp(i theta_i)` for the lines `i = 0, 1, ...` of a comb, `theta_i = a n_i` with `n_i` the
+/// line's wavenumber: the lines are evenly spaced, so each phase is the last one turned by
+/// `exp(i a dn)`, evaluated exactly every [`EXACT_EVERY`] lines so that the recurrence's
+/// rounding (~1e-16 a turn) never accumulates past ~1e-14. A phase depends only on its line's
+/// index, never on which lines were skipped. Two `sin_cos` a line were most of the cost of a
+/// road's corner inputs.
+struct Phases {
+    a: f64,
+    turn: C,
+    at: C,
+}
+
+impl Phases {
+    fn new(a: f64, spacing: f64) -> Self {
+        Phases {
+            a,
+            turn: exp_i(a * spacing),
+            at: C::new(1.0, 0.0),
+        }
+    }
+
+    /// The phase of line `i` at wavenumber `n`; called for `i = 0, 1, 2, ...` in turn.
+    #[inline]
+    fn next(&mut self, i: usize, n: f64) -> C {
+        self.at = if i % EXACT_EVERY == 0 {
+            exp_i(self.a * n)
+        } else {
+            self.at * self.turn
+        };
+        self.at
+    }
 }
 
 /// The nonzero lines of a comb as the stationary start reads them: wavenumber and the
@@ -31,19 +76,21 @@ pub(super) fn line_inputs(
     grid_dx: Option<f64>,
     wheelbase: f64,
 ) -> impl Iterator<Item = (f64, [C; 4])> + '_ {
-    (0..lines.left.len())
-        .filter(|&i| lines.left[i] != C::new(0.0, 0.0) || lines.right[i] != C::new(0.0, 0.0))
-        .map(move |i| {
-            let n = lines.wavenumber(i);
-            let g = grid_dx.map_or(1.0, |dx| {
-                let s = sinc(n * dx);
-                s * s
-            });
-            (
-                n,
-                corners(n, lines.left[i] * g, lines.right[i] * g, wheelbase),
-            )
-        })
+    let pi = std::f64::consts::PI;
+    let mut delay = Phases::new(-2.0 * pi * wheelbase, lines.spacing);
+    // sin(pi n dx) is the imaginary part of exp(i pi n dx), on the same comb.
+    let mut grid = grid_dx.map(|dx| (dx, Phases::new(pi * dx, lines.spacing)));
+    (0..lines.left.len()).filter_map(move |i| {
+        let n = lines.wavenumber(i);
+        let e = delay.next(i, n);
+        let g = grid.as_mut().map_or(1.0, |(dx, sines)| {
+            let (x, sine) = (n * *dx, sines.next(i, n).im);
+            let s = if x.abs() < 1e-8 { 1.0 } else { sine / (pi * x) };
+            s * s
+        });
+        let (zl, zr) = (lines.left[i], lines.right[i]);
+        (zl != C::new(0.0, 0.0) || zr != C::new(0.0, 0.0)).then(|| (n, delayed(zl * g, zr * g, e)))
+    })
 }
 
 /// A road's lines as the stationary start reads them for one car (its wheelbase) on one grid,
@@ -57,8 +104,51 @@ pub struct LineInputs {
 impl LineInputs {
     /// The inputs of `lines` on a grid of spacing `grid_dx` (m) for a car of `wheelbase` (m).
     pub fn new(lines: &RoadLines, grid_dx: Option<f64>, wheelbase: f64) -> Self {
-        LineInputs {
-            inputs: line_inputs(lines, grid_dx, wheelbase).collect(),
+        // Sized for every line up front: a filtered iterator collects from a zero size hint,
+        // and the doublings copied the ~0.2 MB of a 1 km road's inputs about twice over.
+        let mut inputs = Vec::with_capacity(lines.left.len());
+        inputs.extend(line_inputs(lines, grid_dx, wheelbase));
+        LineInputs { inputs }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::road::iso8608::{sinc, Coherence, Iso8608, Iso8608Generator, RandomRoad, RoadClass};
+
+    #[test]
+    fn recurrent_phases_equal_each_lines_own_sines() {
+        // compares with: every line's delay exp(-2 pi i n L) and grid gain sinc^2(n dx)
+        // evaluated on their own (sin_cos, sin), on a 1 km and a 20 km road (up to 56,000
+        // lines, so the exact restarts and the turns between them are both exercised), with
+        // one zero line in the middle that the inputs must skip without shifting the phases
+        let spec = Iso8608::iso(RoadClass::D, Coherence::Isotropic { track_width: 1.5 }).unwrap();
+        for length in [1000.0, 20_000.0] {
+            let g = Iso8608Generator::new(RandomRoad::new(spec, length).unwrap()).unwrap();
+            let mut lines = RoadLines::default();
+            g.lines_into(7, 3, &mut lines);
+            let mid = lines.left.len() / 2 + 5;
+            (lines.left[mid], lines.right[mid]) = (C::new(0.0, 0.0), C::new(0.0, 0.0));
+            let (dx, wheelbase) = (g.dx(), 2.7);
+            let got: Vec<_> = line_inputs(&lines, Some(dx), wheelbase).collect();
+            let want: Vec<_> = (0..lines.left.len())
+                .filter(|&i| i != mid && lines.left[i] != C::new(0.0, 0.0))
+                .map(|i| {
+                    let n = lines.wavenumber(i);
+                    let s = sinc(n * dx);
+                    let (zl, zr) = (lines.left[i] * (s * s), lines.right[i] * (s * s));
+                    (n, corners(n, zl, zr, wheelbase))
+                })
+                .collect();
+            assert_eq!(got.len(), want.len());
+            let scale = lines.left.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            for ((n, a), (m, b)) in got.iter().zip(&want) {
+                assert_eq!(n, m);
+                for (x, y) in a.iter().zip(b) {
+                    assert!((x - y).norm() < 1e-13 * scale, "n {n}: {x} vs {y}");
+                }
+            }
         }
     }
 }

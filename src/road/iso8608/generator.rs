@@ -348,7 +348,7 @@ impl Iso8608Generator {
             // line k never depends on the offset or the coherence.
             let (a1, b1) = normals.pair();
             let (a2, b2) = normals.pair();
-            let amp = (spec.psd(n) * dn).sqrt();
+            let amp = spec.line_amplitude(n, dn);
             let l = Complex64::new(a1, b1) * amp;
             let r = if spec.coherence == Coherence::Identical {
                 l

@@ -171,6 +171,20 @@ impl Iso8608 {
         }
     }
 
+    /// `sqrt(Gd(n) dn)`, m: the scale of a spectral line of width `dn` (cycle/m) at `n`. At
+    /// the ISO waviness 2 it is `sqrt(Gd(n0) dn) n0 / n`, which needs no `powf`: one per line
+    /// was a sixth of the cost of drawing a road's lines.
+    #[inline]
+    pub fn line_amplitude(&self, n: f64, dn: f64) -> f64 {
+        if !(n >= self.n_min && n <= self.n_max) {
+            0.0
+        } else if self.waviness == 2.0 {
+            (self.class_gd_n0 * dn).sqrt() * (N0 / n)
+        } else {
+            (self.psd(n) * dn).sqrt()
+        }
+    }
+
     /// `integral_a^b Gd(n) dn` clipped to the band (0 if empty), m^2.
     pub fn band_integral(&self, a: f64, b: f64) -> f64 {
         let lo = a.max(self.n_min);
@@ -232,6 +246,27 @@ mod tests {
         // w = 1 branch: Gd(n0) n0 ln(n_max/n_min).
         let s1 = Iso8608::new(RoadClass::C, 1.0, 0.011, 2.83, Coherence::Independent).unwrap();
         assert!((s1.variance() / (256e-6 * 0.1 * (2.83f64 / 0.011).ln()) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn line_amplitude_is_the_root_of_the_psd_times_the_width() {
+        // compares with: the ISO table's Gd(n0) (n / n0)^-w written out, at w = 2 (the path
+        // without powf) and at w = 2.5 and 1.5, inside, at the edges of and outside the band
+        let dn = 1e-3;
+        for w in [2.0, 2.5, 1.5] {
+            let s = Iso8608::new(RoadClass::C, w, 0.011, 2.83, Coherence::Independent).unwrap();
+            for n in [0.011, 0.0137, 0.1, 0.5 + 1e-9, 1.7, 2.83] {
+                let exact = (256e-6 * (n / 0.1f64).powf(-w) * dn).sqrt();
+                let got = s.line_amplitude(n, dn);
+                assert!(
+                    (got / exact - 1.0).abs() < 4e-16,
+                    "w {w} n {n}: {got} vs {exact}"
+                );
+            }
+            for n in [0.0109, 2.831, 0.0, f64::NAN] {
+                assert_eq!(s.line_amplitude(n, dn), 0.0);
+            }
+        }
     }
 
     #[test]
