@@ -60,7 +60,7 @@ impl Phases {
     /// The phase of line `i` at wavenumber `n`; called for `i = 0, 1, 2, ...` in turn.
     #[inline]
     fn next(&mut self, i: usize, n: f64) -> C {
-        self.at = if i % EXACT_EVERY == 0 {
+        self.at = if i.is_multiple_of(EXACT_EVERY) {
             exp_i(self.a * n)
         } else {
             self.at * self.turn
