@@ -239,8 +239,8 @@ def _warn_liftoff(fraction: Any, where: Any, stacklevel: int, car: Any = None,
     vehicle = car(int(row)) if callable(car) else car
     missing = []
     if vehicle is not None:  # an axle whose damper curve (damper_front/rear) damps has dampers
-        front, rear = vehicle.damper_curves
-        missing = [k for k, zero in (("csf", front.max_slope == 0), ("csr", rear.max_slope == 0),
+        front, rear = vehicle.damped_axles
+        missing = [k for k, zero in (("csf", not front), ("csr", not rear),
                                      ("ct", vehicle.ct == 0)) if zero]  # fmt: skip
     if study:
         remedy = 'let the wheel leave the road with tyre = "unilateral" in [vehicle]'

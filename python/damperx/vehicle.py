@@ -225,10 +225,20 @@ class Vehicle(NativeHandle):
         )
 
     @property
+    def damped_axles(self) -> tuple[bool, bool]:
+        """Whether each axle's dampers damp, ``(front, rear)``: a curve with a slope > 0
+        somewhere, or a rate ``csf`` / ``csr`` > 0 (read without building the curve, which a
+        one-road batch's validity check would pay on every call)."""
+        return (
+            self.damper_front.max_slope > 0.0 if self.damper_front is not None else self.csf > 0.0,
+            self.damper_rear.max_slope > 0.0 if self.damper_rear is not None else self.csr > 0.0,
+        )
+
+    @property
     def has_dampers(self) -> bool:
         """Whether the car has passive suspension damping on some axle (a rate or a curve with
         a slope > 0 somewhere)."""
-        return any(d.max_slope > 0.0 for d in self.damper_curves)
+        return any(self.damped_axles)
 
     @property
     def nonlinear_dampers(self) -> dict[str, Damper]:

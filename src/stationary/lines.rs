@@ -94,8 +94,9 @@ pub(super) fn line_inputs(
 }
 
 /// A road's lines as the stationary start reads them for one car (its wheelbase) on one grid,
-/// kept so that runs of several controllers or speeds on the same road pay their per-line
-/// sines once (~0.1 ms per road of 2,822 lines).
+/// kept so that runs of several controllers or speeds on the same road compute its inputs once
+/// (~0.05 ms per road of 2,822 lines on the EPYC of BENCHMARKS.md, ~0.1 ms with a `sin_cos` and
+/// a `sin` a line).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineInputs {
     pub(super) inputs: Vec<(f64, [C; 4])>,

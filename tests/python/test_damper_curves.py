@@ -119,6 +119,11 @@ def test_vehicle_takes_curves_and_refuses_a_curve_with_a_rate() -> None:
     assert car.replace(damper_rear=KNEE).damper_rear == KNEE
     assert damperx.Vehicle().damper_curves == (Damper.linear(0.0), Damper.linear(0.0))
     assert not damperx.Vehicle().has_dampers and damperx.Vehicle(csr=10.0).has_dampers
+    # compares with: each axle's curve (damper_curves, built) and its own max_slope
+    for car in (damperx.Vehicle(), damperx.Vehicle(csr=10.0), damperx.Vehicle(csf=5.0),
+                damperx.Vehicle(damper_front=KNEE), damperx.Vehicle(damper_rear=Damper.linear(0.0)),
+                damperx.Vehicle(damper_front=KNEE, damper_rear=Damper.linear(1500.0))):  # fmt: skip
+        assert car.damped_axles == tuple(d.max_slope > 0 for d in car.damper_curves), car
     assert damperx.Vehicle(damper_rear=Damper.linear(1500.0)).nonlinear_dampers == {}
     with pytest.raises(damperx.ParameterError) as e:
         damperx.Vehicle(damper_front=KNEE, csf=1000.0)
