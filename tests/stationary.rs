@@ -377,7 +377,9 @@ struct Case {
     /// Time driven from rest, s.
     settle: f64,
     /// What the interpolant's images, which the engine's start leaves out, may amount to,
-    /// relative to each state's scale.
+    /// relative to each state's scale. They depend on the road's draws (0.1-1.1e-3 of the
+    /// scale over this file's roads and cases, ~3e-2 with a rear preview), so the bounds hold
+    /// room for other roads; the start itself is held to the images exactly (`REL`).
     images_bound: f64,
 }
 
@@ -609,7 +611,7 @@ fn case(what: &'static str, controller: Controller, speed: f64) -> Case {
         speed,
         coherence: isotropic(),
         settle: 12.0,
-        images_bound: 1e-3,
+        images_bound: 2e-3,
     }
 }
 
@@ -853,11 +855,11 @@ fn rear_preview_starts_stationary() {
         );
     }
     // The filters' first states read the road rate directly (`c_r dzr_front`), and the
-    // interpolant's rate jumps at every grid point: its images reach them at up to ~2 % of
+    // interpolant's rate jumps at every grid point: its images reach them at up to ~3 % of
     // their scale (a start error that the filters' poles, 25 rad/s and faster, wipe out
     // within the default 1 s warm-up).
     compare(&Case {
-        images_bound: 3e-2,
+        images_bound: 5e-2,
         ..case("pd + rear preview", ctrl, speed)
     });
 }

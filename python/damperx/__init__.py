@@ -42,7 +42,9 @@ from .errors import (
     TooLargeError,
     UnstableDesignError,
 )
-from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, RoadExtentWarning, SineRoad
+from .roads import (
+    BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, RoadExtentWarning, RoadLines, SineRoad,
+)  # fmt: skip
 from .run import CORNERS, STATE_NAMES, Run, simulate
 from .vehicle import Vehicle
 from .damper import Damper
@@ -74,6 +76,7 @@ __all__ = [
     "BumpRoad",
     "ProfileRoad",
     "ISO8608Road",
+    "RoadLines",
     "RoadExtentWarning",
     "NonStationaryWarning",
     "batch",

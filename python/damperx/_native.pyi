@@ -14,12 +14,13 @@ import numpy as np
 import numpy.typing as npt
 
 F64 = npt.NDArray[np.float64]
+C128 = npt.NDArray[np.complex128]
 
 # The module's runtime names; the TypedDicts and aliases below exist only for type checkers
 # (listed in .ci/stubtest-allowlist).
 __all__ = [
     "Vehicle", "Controller", "Road", "Damper",
-    "road_grid", "coherency", "check_actuator", "check_sensor_noise", "check_reference",
+    "road_grid", "coherency", "road_lines", "check_actuator", "check_sensor_noise", "check_reference",
     "simulate", "check_batch", "batch", "replay", "interpolation_gain", "footprint_gain",
     "state_space", "eigenvalues", "force_input", "control_plant",
     "comfort_labels", "metric_units", "metric_groups", "comfort_reaction", "weighting_response",
@@ -278,6 +279,7 @@ def check_actuator(actuator: ActuatorSpec) -> None: ...
 def check_sensor_noise(sensor_noise: SensorNoiseSpec) -> None: ...
 def road_grid(road: ISO8608Spec) -> tuple[float, int]: ...
 def coherency(road: ISO8608Spec, n: F64) -> F64: ...
+def road_lines(road: ISO8608Spec, seed: int, road_index: int) -> tuple[float, F64, C128, C128]: ...
 def check_batch(spec: BatchSpec) -> BatchNotes: ...
 def simulate(
     vehicle: Vehicle,

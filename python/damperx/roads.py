@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -15,9 +15,10 @@ from .errors import DatumWarning, check_real, param_error
 from .facts import ISO8608_DEFAULT_N_MAX, ISO8608_DEFAULT_N_MIN, ISO8608_DEFAULT_WAVINESS
 # Roughness of measured profiles (numpy/scipy statistics, in their own module), shown here.
 from .roughness import ISO8608Fit, fit_iso8608, iri
+from .seeding import SeedLike, master_seed
 
 __all__ = [
-    "FlatRoad", "SineRoad", "BumpRoad", "ProfileRoad", "RoadExtentWarning", "ISO8608Road",
+    "FlatRoad", "SineRoad", "BumpRoad", "ProfileRoad", "RoadExtentWarning", "ISO8608Road", "RoadLines",
     "iri", "fit_iso8608", "ISO8608Fit", "DATUM_OFFSET_RATIO",
 ]  # fmt: skip
 
@@ -385,6 +386,20 @@ def _warn_offset(left: np.ndarray, right: np.ndarray, stacklevel: int) -> None:
 _COHERENCES = ("isotropic", "independent", "identical")
 
 
+class RoadLines(NamedTuple):
+    """One random road's comb of spectral lines (:meth:`ISO8608Road.lines`): every line of
+    the comb, zero outside the road's band."""
+
+    #: Wavenumber of each line, ``(k + offset) / length``, cycle/m.
+    wavenumber: np.ndarray
+    #: Complex amplitude of each line on the left track, m.
+    left: np.ndarray
+    #: Complex amplitude of each line on the right track, m.
+    right: np.ndarray
+    #: The road's comb offset, in [-1/2, 1/2) line spacings.
+    offset: float
+
+
 @dataclass(frozen=True)
 class ISO8608Road:
     """Random two-track road of ISO 8608, generated per road from (seed, road number).
@@ -461,6 +476,32 @@ class ISO8608Road:
         """Spacing of the grid the engine synthesises this road on, m (set by ``n_max`` and
         ``length`` alone)."""
         return float(_native.road_grid(self._spec(1.59))[0])
+
+    def lines(self, seed: SeedLike = 0, road: int = 0, track: float | None = None) -> RoadLines:
+        """The spectral lines of road ``road`` of master ``seed``, exactly as the engine draws
+        them: the road that ``damperx.batch(..., seed=seed)`` drives as row ``road`` (with
+        ``first_road=0``) is ``h(x) = Re sum_k Z_k exp(2 pi i n_k x)`` per track, the car seeing
+        its grid's linear interpolant (see the class docs).
+
+        ``track`` (m) is the distance between the wheel tracks for the isotropic coherence
+        when the road gives no ``track_width`` (the car's ``track`` in a batch); needed only
+        then. Each amplitude is ``sqrt(Gd(n_k) / length)`` times a standard complex Gaussian
+        (real and imaginary parts independent standard normals), the right track's mixed
+        with an independent one by the coherence.
+        """
+        if isinstance(road, bool) or not isinstance(road, (int, np.integer)) or not (
+            0 <= road < 2**64
+        ):
+            raise param_error("road", f"road = {road!r} is invalid: expected an int in [0, 2^64)")
+        if self.coherence == "isotropic" and self.track_width is None and track is None:
+            raise param_error(
+                "track",
+                "track is needed: this isotropic road has no track_width; give the distance "
+                "between the wheel tracks, m (the car's track)",
+            )
+        width = None if track is None else check_real("track", track)
+        offset, n, left, right = _native.road_lines(self._spec(width), master_seed(seed), int(road))
+        return RoadLines(n, left, right, offset)
 
     def _spec(self, track: float | None = None) -> dict[str, Any]:
         """The engine's spec of this road for a car of track ``track`` (m): random roads stay

@@ -28,6 +28,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<specs::road::NativeRoad>()?;
     m.add_function(wrap_pyfunction!(specs::road::road_grid, m)?)?;
     m.add_function(wrap_pyfunction!(specs::road::coherency, m)?)?;
+    m.add_function(wrap_pyfunction!(specs::road::road_lines, m)?)?;
     m.add_function(wrap_pyfunction!(specs::hardware::check_actuator, m)?)?;
     m.add_function(wrap_pyfunction!(specs::hardware::check_sensor_noise, m)?)?;
     m.add_function(wrap_pyfunction!(specs::reference::check_reference, m)?)?;

@@ -89,8 +89,10 @@ def test_metrics_do_not_drift_with_the_window(canonical):
 @pytest.mark.slow
 def test_driven_road_psd_is_what_random_response_integrates():
     # Welch PSD of the front-left height the car drives (50 roads x 20 s at 1 kHz) vs the
-    # temporal road PSD random_response integrates (grid factor included): within 8 % at
-    # 1, 5 and 20 Hz and 4 % of the factor at 50 Hz, where the grid factor itself is ~8 %.
+    # temporal road PSD random_response integrates (grid factor included): within 4 standard
+    # errors at 1, 5 and 20 Hz, the error taken from the 50 roads' own band ratios (a road
+    # holds only ~10 lines in 0.9-1.1 Hz, so at 1 Hz it is ~8 %, at 20 Hz ~2.5 %), and within
+    # 4 % (~3 standard errors) at 50 Hz, where the grid factor itself is ~8 %.
     from scipy.signal import welch
 
     car = damperx.Vehicle(csf=1500.0, csr=1500.0)
@@ -98,16 +100,17 @@ def test_driven_road_psd_is_what_random_response_integrates():
     b = damperx.batch(car, damperx.PD(), road, n_roads=50, seed=3, duration=20.0, warmup=0.0,
                       record=["road"], progress=False)  # fmt: skip
     f, p = welch(b.traces["road"][:, :, 0], fs=1 / DT, nperseg=8192, axis=-1)
-    p = p.mean(axis=0)
     rr = linear.random_response(car, damperx.PD(), road, SPEED, outputs=["heave"])
     model = np.interp(f, rr.f, rr.road_psd)
     exact = linear.random_response(car, damperx.PD(), road, SPEED, outputs=["heave"],
                                    interpolated=False)  # fmt: skip
     continuous = np.interp(f, exact.f, exact.road_psd)
-    for fc, tol in ((1.0, 0.08), (5.0, 0.08), (20.0, 0.08), (50.0, 0.04)):
+    for fc, tol in ((1.0, None), (5.0, None), (20.0, None), (50.0, 0.04)):
         sel = (f > fc * 0.9) & (f < fc * 1.1)
-        ratio = p[sel].mean() / model[sel].mean()
-        assert abs(ratio - 1) < tol, f"{fc} Hz: {ratio:.3f}"
+        per_road = p[:, sel].mean(axis=1) / model[sel].mean()
+        ratio, se = per_road.mean(), per_road.std(ddof=1) / np.sqrt(per_road.size)
+        assert se < 0.1, f"{fc} Hz: standard error {se:.3f}"  # the test stays sharp
+        assert abs(ratio - 1) < (4 * se if tol is None else tol), f"{fc} Hz: {ratio:.3f} +- {se:.3f}"
     sel = (f > 45) & (f < 55)
     assert model[sel].mean() / continuous[sel].mean() < 0.95  # the factor is really applied
 

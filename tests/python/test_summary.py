@@ -8,6 +8,8 @@ PNG file signature for saved figures.
 
 from __future__ import annotations
 
+import warnings
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -35,7 +37,11 @@ def check_param(exc_info, name: str) -> None:
 
 @pytest.fixture(scope="module")
 def pd_batch():
-    return damperx.batch(CAR, PD, ROAD, n_roads=12, seed=5, record=["seat_accel"], **KW)
+    # the damped car's linear tyre pulls on ~0.2 % of one road's samples: the model's validity
+    # is not what these tests read
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", damperx.ModelValidityWarning)
+        return damperx.batch(CAR, PD, ROAD, n_roads=12, seed=5, record=["seat_accel"], **KW)
 
 
 @pytest.fixture(scope="module")

@@ -3,10 +3,10 @@
 //! the car's track when the road gives none.
 
 use damperx::{
-    road::iso8608::{Coherence, Iso8608, RandomRoad, RoadClass},
+    road::iso8608::{Coherence, Iso8608, Iso8608Generator, RandomRoad, RoadClass, RoadLines},
     AnyRoad, BumpRoad, Error, ProfileRoad, SineRoad,
 };
-use numpy::{PyArray1, PyReadonlyArray1};
+use numpy::{Complex64, PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
 use super::Kind;
@@ -163,6 +163,39 @@ impl Iso8608Spec {
 pub fn road_grid(road: Iso8608Spec) -> PyResult<(f64, usize)> {
     let r = road.road()?;
     Ok((r.grid_dx(), r.grid_len()))
+}
+
+/// The spectral lines of road `road_index` of master `seed`: `(offset, wavenumbers cycle/m,
+/// left amplitudes m, right amplitudes m)`, every line of the comb (zero outside the band),
+/// exactly as the engine draws them for a batch.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+pub fn road_lines<'py>(
+    py: Python<'py>,
+    road: Iso8608Spec,
+    seed: u64,
+    road_index: u64,
+) -> PyResult<(
+    f64,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<Complex64>>,
+    Bound<'py, PyArray1<Complex64>>,
+)> {
+    let road = road.road()?;
+    let lines = py
+        .detach(|| -> damperx::Result<RoadLines> {
+            let mut lines = RoadLines::default();
+            Iso8608Generator::new(road)?.lines_into(seed, road_index, &mut lines);
+            Ok(lines)
+        })
+        .py_err()?;
+    let n: Vec<f64> = (0..lines.left.len()).map(|i| lines.wavenumber(i)).collect();
+    Ok((
+        lines.offset,
+        PyArray1::from_vec(py, n),
+        PyArray1::from_vec(py, lines.left),
+        PyArray1::from_vec(py, lines.right),
+    ))
 }
 
 /// The road's left/right coherency `rho(n)` at wavenumbers `n` (cycle/m), the engine's

@@ -15,7 +15,7 @@ use rustfft::{Fft, FftPlanner};
 
 use super::coherency::Coherence;
 use super::profile::TwoTrackProfile;
-use super::rng::{road_rng, PolarNormals};
+use super::rng::{road_normal, road_rng};
 use super::spec::Iso8608;
 use super::special::sinc;
 use crate::error::{Error, Result};
@@ -341,13 +341,12 @@ impl Iso8608Generator {
         out.left.clear();
         out.right.clear();
         let dn = out.spacing;
-        let mut normals = PolarNormals::new(&mut rng);
         for k in range {
             let n = (k as f64 + out.offset) * dn;
             // Both pairs are always drawn, in or out of the band, so the stream position of
             // line k never depends on the offset or the coherence.
-            let (a1, b1) = normals.pair();
-            let (a2, b2) = normals.pair();
+            let (a1, b1) = (road_normal(&mut rng), road_normal(&mut rng));
+            let (a2, b2) = (road_normal(&mut rng), road_normal(&mut rng));
             let amp = spec.line_amplitude(n, dn);
             let l = Complex64::new(a1, b1) * amp;
             let r = if spec.coherence == Coherence::Identical {

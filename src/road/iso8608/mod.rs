@@ -32,11 +32,11 @@
 //! four successive outputs of SplitMix64 started at the master `seed` (little-endian), its
 //! stream id (the 64-bit nonce) is `road_index`, its word position 0. The first 64-bit output
 //! gives the comb offset `u = (m >> 11) 2^-53 - 1/2`. Standard normal numbers come from the
-//! polar (Marsaglia) method: pairs of 53-bit uniforms `u, v = 2 m 2^-53 - 1`,
-//! `m = next_u64() >> 11`, rejected unless `0 < s = u^2 + v^2 < 1`, give
-//! `(u, v) sqrt(-2 ln s / s)`, one pair per complex amplitude. For every comb index, in
-//! increasing `k`, the left amplitude is drawn first, then the independent one that the right
-//! track mixes in (both are always drawn, whatever the coherence or the band). A road
+//! 256-layer ziggurat of `rand_distr` 0.5 (`StandardNormal` for `f64`: one 64-bit output per
+//! draw, its low 8 bits the layer and its top 52 the uniform; more outputs only for the few
+//! draws outside a layer's inner box), the real then the imaginary part of each complex
+//! amplitude. For every comb index, in increasing `k`, the left amplitude is drawn first,
+//! then the independent one that the right track mixes in (both are always drawn, whatever the coherence or the band). A road
 //! therefore depends only on `(seed, road_index)` and the [`RandomRoad`], never on which roads
 //! were generated before, on which thread, or on the car that drives it. Results are
 //! bit-identical across calls and threads of one build on one machine (the FFT algorithm

@@ -1,7 +1,8 @@
 //! The random-number contract of the roads (see the module docs of [`super`]): one ChaCha8
-//! stream per road, keyed by SplitMix64 of the master seed, and standard normals by the polar
-//! method. Other modules (sensor noise) derive their streams from [`chacha_for`] with a
-//! domain-separated seed.
+//! stream per road, keyed by SplitMix64 of the master seed; a road's standard normals come
+//! from `rand_distr`'s ziggurat ([`road_normal`]). Other modules (sensor noise) derive their
+//! streams from [`chacha_for`] with a domain-separated seed, and draw their normals in pairs
+//! by the polar method ([`normal_pair`]).
 
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -49,76 +50,14 @@ pub(crate) fn normal_pair(rng: &mut ChaCha8Rng) -> (f64, f64) {
     }
 }
 
-/// Candidate pairs drawn per pass of [`PolarNormals`].
-const PASS: usize = 256;
-
-/// The successive [`normal_pair`]s of a generator: the same draws, so the same numbers bit for
-/// bit, but each stage run over a pass of candidates at once. One pair at a time is a chain of
-/// dependent latencies (the division and square root wait on the log, the next pair on the
-/// accept branch, which mispredicts on ~21 % of candidates); over a pass they overlap, and the
-/// accept test is a branch-free compaction. Up to a pass of candidates beyond the last pair
-/// taken is drawn from the stream and dropped, so use it where nothing else draws from the
-/// stream afterwards (a road's lines).
-pub(crate) struct PolarNormals<'a> {
-    rng: &'a mut ChaCha8Rng,
-    /// A pass's draws, its candidates inside the unit disc (u, v, s) and their logs: kept
-    /// here so that a pass does not zero them again.
-    raw: [u64; 2 * PASS],
-    kept: [(f64, f64, f64); PASS],
-    logs: [f64; PASS],
-    pairs: [(f64, f64); PASS],
-    len: usize,
-    next: usize,
-}
-
-impl<'a> PolarNormals<'a> {
-    pub(crate) fn new(rng: &'a mut ChaCha8Rng) -> Self {
-        PolarNormals {
-            rng,
-            raw: [0; 2 * PASS],
-            kept: [(0.0, 0.0, 0.0); PASS],
-            logs: [0.0; PASS],
-            pairs: [(0.0, 0.0); PASS],
-            len: 0,
-            next: 0,
-        }
-    }
-
-    /// The next pair, as [`normal_pair`] would return it.
-    #[inline]
-    pub(crate) fn pair(&mut self) -> (f64, f64) {
-        while self.next == self.len {
-            self.refill();
-        }
-        self.next += 1;
-        self.pairs[self.next - 1]
-    }
-
-    #[inline(always)]
-    fn refill(&mut self) {
-        const SCALE: f64 = 1.0 / (1u64 << 53) as f64;
-        let (raw, kept, logs) = (&mut self.raw, &mut self.kept, &mut self.logs);
-        for r in raw.iter_mut() {
-            *r = self.rng.next_u64();
-        }
-        let mut n = 0;
-        for c in raw.chunks_exact(2) {
-            // normal_pair's arithmetic, operation for operation.
-            let u = (c[0] >> 11) as f64 * SCALE * 2.0 - 1.0;
-            let v = (c[1] >> 11) as f64 * SCALE * 2.0 - 1.0;
-            let s = u * u + v * v;
-            kept[n] = (u, v, s);
-            n += usize::from(s > 0.0 && s < 1.0);
-        }
-        for (l, k) in logs[..n].iter_mut().zip(&kept[..n]) {
-            *l = k.2.ln();
-        }
-        for ((p, l), &(u, v, s)) in self.pairs.iter_mut().zip(&logs[..n]).zip(&kept[..n]) {
-            let f = (-2.0 * l / s).sqrt();
-            *p = (u * f, v * f);
-        }
-        (self.len, self.next) = (n, 0);
-    }
+/// One standard normal of a road's lines: `rand_distr::StandardNormal`, the 256-layer
+/// ziggurat, over the road's stream. Most draws take one 64-bit output and a table look-up
+/// (no logarithm, no division): the polar method's log, square root and division per pair
+/// were a third of the cost of drawing a road's lines. Its math is `libm`'s, the same on
+/// every machine.
+#[inline]
+pub(crate) fn road_normal(rng: &mut ChaCha8Rng) -> f64 {
+    rand::Rng::sample(rng, rand_distr::StandardNormal)
 }
 
 #[cfg(test)]
@@ -173,25 +112,6 @@ mod tests {
     }
 
     #[test]
-    fn pass_normals_are_the_polar_methods_pairs() {
-        // compares with: normal_pair called once per pair on a generator of the same stream,
-        // bit for bit, over several passes (after an offset draw, as lines_into makes).
-        let mut bulk = road_rng(99, 4);
-        let mut one = road_rng(99, 4);
-        assert_eq!(bulk.next_u64(), one.next_u64());
-        let mut normals = PolarNormals::new(&mut bulk);
-        for i in 0..3 * PASS + 5 {
-            let (a, b) = normals.pair();
-            let (x, y) = normal_pair(&mut one);
-            assert_eq!(
-                (a.to_bits(), b.to_bits()),
-                (x.to_bits(), y.to_bits()),
-                "pair {i}"
-            );
-        }
-    }
-
-    #[test]
     fn normal_pairs_are_independent_standard_normals() {
         // Against the moments of N(0, 1): 200,000 pairs, mean (SE 0.0016), variance (SE
         // 0.0022), kurtosis 3 (SE 0.008), within-pair correlation 0 (SE 0.0022); tolerances
@@ -218,5 +138,39 @@ mod tests {
         assert!((suv / n as f64).abs() < 5.0 * 0.0022, "correlation");
         let p = tail as f64 / m;
         assert!((p - 0.0027).abs() < 5.0 * 8.2e-5, "tail {p}");
+    }
+
+    #[test]
+    fn road_normals_are_independent_standard_normals() {
+        // Against the moments of N(0, 1), as normal_pairs_are_independent_standard_normals:
+        // 400,000 draws, mean (SE 0.0016), variance (SE 0.0022), kurtosis 3 (SE 0.016), lag-1
+        // correlation 0 (SE 0.0016), P(|x| > 3) = 0.0027 (SE 8.2e-5) and P(|x| > R) = 2.580e-4
+        // (SE 2.54e-5), R = 3.6542 the ziggurat's base layer, beyond which it draws the tail
+        // apart; 5 standard errors. The distribution itself against scipy: tests/python/test_road_lines.py.
+        let mut rng = road_rng(2025, 8);
+        let m = 400_000;
+        let (mut s1, mut s2, mut s4, mut lag, mut tail, mut base) = (0.0, 0.0, 0.0, 0.0, 0, 0);
+        let mut last = 0.0;
+        for _ in 0..m {
+            let x = road_normal(&mut rng);
+            s1 += x;
+            s2 += x * x;
+            s4 += x.powi(4);
+            lag += x * last;
+            last = x;
+            tail += usize::from(x.abs() > 3.0);
+            base += usize::from(x.abs() > 3.654_152_885_361_009);
+        }
+        let m = m as f64;
+        let mean = s1 / m;
+        let var = s2 / m - mean * mean;
+        assert!(mean.abs() < 5.0 * 0.0016, "mean {mean}");
+        assert!((var - 1.0).abs() < 5.0 * 0.0022, "variance {var}");
+        assert!((s4 / m / (var * var) - 3.0).abs() < 5.0 * 0.016, "kurtosis");
+        assert!((lag / m).abs() < 5.0 * 0.0016, "lag-1 correlation");
+        let p = tail as f64 / m;
+        assert!((p - 0.0027).abs() < 5.0 * 8.2e-5, "tail {p}");
+        let p = base as f64 / m;
+        assert!((p - 2.58e-4).abs() < 5.0 * 2.54e-5, "base-layer tail {p}");
     }
 }
