@@ -62,10 +62,12 @@ fn main() {
     };
     if let Ok(calls) = std::env::var("SMALL") {
         // The small-call case of bench_small.py: `calls` one-road 0.1 s batches, as
-        // damperx.batch runs them (run_on_threads, default threads).
+        // damperx.batch runs them (run_on_threads, default threads, no warm-up under the
+        // stationary start).
         let small = Batch {
             n_roads: 1,
             duration: 0.1,
+            warmup: 0.0,
             ..batch
         };
         let calls: usize = calls.parse().unwrap_or(1000);

@@ -38,6 +38,7 @@ fn bits_reusing(b: &Batch, threads: usize) -> (Vec<u64>, Reuse) {
         scratches: after.scratches - before.scratches,
         roads: after.roads - before.roads,
         line_inputs: after.line_inputs - before.line_inputs,
+        starts: after.starts - before.starts,
     };
     (out, reused)
 }
@@ -185,4 +186,63 @@ fn a_kept_road_gives_the_bits_of_a_generated_one() {
         (4, 4),
         "after a start from rest (its roads fade in)",
     );
+}
+
+#[test]
+fn a_kept_start_gives_the_bits_of_a_computed_one() {
+    // Compared with the same calls after `release_buffers`, whose stationary starts are summed
+    // over the lines afresh: a call repeated on kept roads takes its starts (the car's and
+    // its comfort filters') from the earlier call, with the same bits; one at another speed,
+    // under another controller or without the comfort filters computes its own.
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let b = Batch {
+        seed: 13,
+        n_roads: 4,
+        duration: 0.5,
+        // A road model the other tests of this binary do not use.
+        ..common::paper_lmfc(common::iso8608(RoadClass::C, 1313.0))
+    };
+    let mut faster = b.clone();
+    faster.speeds = vec![25.0];
+    let mut other = b.clone();
+    other.controllers = vec![damperx::Controller::Pd(
+        damperx::Pd::new(15.0, 4.0).unwrap(),
+    )];
+    let mut bare = b.clone();
+    bare.metric_groups = damperx::march::metrics::MetricGroups::ALWAYS
+        .with(damperx::march::metrics::MetricGroup::Body);
+    let fresh = |b: &Batch| {
+        release_buffers();
+        let (bits, r) = bits_reusing(b, 1);
+        assert_eq!(r.starts, 0, "after release_buffers");
+        bits
+    };
+    let want: Vec<Vec<u64>> = [&b, &faster, &other, &bare]
+        .iter()
+        .map(|b| fresh(b))
+        .collect();
+    release_buffers();
+    // The first calls generate the roads, then keep them and their starts.
+    let mut calls = 0;
+    let mut reused = Reuse::default();
+    while reused.starts == 0 {
+        calls += 1;
+        assert!(calls <= 3, "no kept start after {calls} calls");
+        let (bits, r) = bits_reusing(&b, 1);
+        assert!(bits == want[0], "call {calls}: other bits");
+        reused = r;
+    }
+    assert_eq!(reused.starts, 4, "one start per road");
+    for (what, b, want) in [
+        ("another speed", &faster, &want[1]),
+        ("another controller", &other, &want[2]),
+        ("without the comfort filters", &bare, &want[3]),
+    ] {
+        let (bits, r) = bits_reusing(b, 2);
+        assert!(bits == *want, "{what}: other bits");
+        assert_eq!(r.starts, 0, "{what}: a start of another set-up");
+        let (again, r) = bits_reusing(b, 1);
+        assert!(again == *want, "{what} again: other bits");
+        assert_eq!(r.starts, 4, "{what} again: its own starts, kept");
+    }
 }

@@ -197,7 +197,13 @@ impl Batch {
                                 let inputs = kept_line_inputs(key, || {
                                     LineInputs::new(&lines, Some(dx), wheelbase)
                                 });
-                                resp.start_for_inputs(&inputs, speed, plan.as_ref())
+                                let set_up = (*v, c.clone(), self.hardware.actuator);
+                                let step = plan.as_ref().map(|_| self.dt.to_bits());
+                                let start_key = (key, set_up, speed.to_bits(), step);
+                                let kept = kept_start(start_key, || {
+                                    resp.start_for_inputs(&inputs, speed, plan.as_ref())
+                                });
+                                (*kept).clone()
                             } else {
                                 resp.start_for_lines(
                                     &lines,

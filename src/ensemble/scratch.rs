@@ -47,12 +47,17 @@ pub fn release_buffers() {
         .lock()
         .unwrap_or_else(|e| e.into_inner())
         .clear();
+    KEPT_STARTS
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .clear();
 }
 
 /// Calls that took a spare scratch instead of allocating one, and stationary starts that
 /// read a kept road's line inputs instead of computing them (see [`reuse_counts`]).
 pub(super) static SCRATCH_HITS: AtomicU64 = AtomicU64::new(0);
 pub(super) static INPUT_HITS: AtomicU64 = AtomicU64::new(0);
+pub(super) static START_HITS: AtomicU64 = AtomicU64::new(0);
 
 /// How often what finished calls keep served a later request, counted since the process
 /// started. Results are the same bits either way, so only these counts show that a reuse
@@ -66,6 +71,9 @@ pub struct Reuse {
     pub roads: u64,
     /// Stationary starts that read a kept road's [`LineInputs`] instead of computing them.
     pub line_inputs: u64,
+    /// Stationary starts (the car's state and its comfort filters') of a kept road taken
+    /// from an earlier call with the same car, controller, actuator, speed and step.
+    pub starts: u64,
 }
 
 /// The [`Reuse`] counts now.
@@ -74,6 +82,7 @@ pub fn reuse_counts() -> Reuse {
         scratches: SCRATCH_HITS.load(Ordering::Relaxed),
         roads: kept::hit_count(),
         line_inputs: INPUT_HITS.load(Ordering::Relaxed),
+        starts: START_HITS.load(Ordering::Relaxed),
     }
 }
 
@@ -126,6 +135,33 @@ pub(super) fn kept_line_inputs(key: InputsKey, f: impl FnOnce() -> LineInputs) -
         INPUT_HITS.fetch_add(1, Ordering::Relaxed);
     }
     inputs
+}
+
+/// A kept road's stationary start for one set-up: the road's [`InputsKey`], the (car,
+/// controller, actuator), the speed's bits and, when the comfort filters start too, the
+/// step's bits.
+pub(super) type StartKey = (InputsKey, PairKey, u64, Option<u64>);
+/// The car's start and its filters' (`StationaryResponse::start_for_inputs`).
+pub(super) type KeptStart = (
+    [f64; N_STATE],
+    Option<crate::comfort::stationary::FilterStates>,
+);
+static KEPT_STARTS: Mutex<Vec<(StartKey, Arc<KeptStart>)>> = Mutex::new(Vec::new());
+
+/// The stationary starts of the [`kept`] roads, at most [`kept::KEEP`] (~1 kB each): a call
+/// that repeats an earlier one on the same roads (a one-road check in a loop, a study's point
+/// asked for again) pays no sum over the lines, which is most of a short call's time. The same
+/// values as `f()` gives, so the same bits.
+pub(super) fn kept_start(key: StartKey, f: impl FnOnce() -> KeptStart) -> Arc<KeptStart> {
+    let mut computed = false;
+    let start = memo(&KEPT_STARTS, kept::KEEP, key, || {
+        computed = true;
+        Arc::new(f())
+    });
+    if !computed {
+        START_HITS.fetch_add(1, Ordering::Relaxed);
+    }
+    start
 }
 
 /// How many (car, controller, actuator[, dt]) set-ups are remembered ([`memo`]): the
