@@ -10,9 +10,9 @@ Usage::
 Every call after the first reuses what depends only on (car, controller, actuator, dt, road
 definition): the road's FFT plan and coherency table, the eigenvalue checks, the stationary
 start's modal model and the thread pool; the first call (in the same process) pays them. A
-batch of at most 32 roads also keeps its roads (lines, grid and stationary-start inputs) for
-the next call on the same roads, so the one-road call is timed both on the same road (an
-optimisation loop's case) and on a new road every call.
+batch of at most 32 roads also keeps its roads (lines, grid, stationary-start inputs, and the
+start of each car, controller and speed) for the next call on the same roads, so the one-road
+call is timed both on the same road (a repeated call's case) and on a new road every call.
 """
 
 from __future__ import annotations
@@ -68,7 +68,8 @@ def main() -> None:
                       progress=False)
     loop = time.perf_counter() - t
     # An optimisation loop: every design on the same roads (common random numbers), which
-    # small batches keep (road::iso8608::kept) with their stationary-start inputs.
+    # small batches keep (road::iso8608::kept) with their stationary-start inputs (each new
+    # controller computes its own start).
     t = time.perf_counter()
     for c in ctrls:
         damperx.batch(car, c, random, n_roads=args.roads, duration=1.0, progress=False)

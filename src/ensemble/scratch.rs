@@ -38,8 +38,8 @@ pub(super) const SPARE_COUNT: usize = 8;
 pub(super) const SPARE_BYTES: usize = 4 << 20;
 
 /// Frees the buffers finished calls keep for the next call (at most `SPARE_COUNT` x
-/// `SPARE_BYTES`), the roads small batches kept ([`kept`]) and their stationary-start inputs;
-/// the next call allocates and computes them anew. Results are the same either way.
+/// `SPARE_BYTES`), the roads small batches kept ([`kept`]), their stationary-start inputs and
+/// starts; the next call allocates and computes them anew. Results are the same either way.
 pub fn release_buffers() {
     SPARE.lock().unwrap_or_else(|e| e.into_inner()).clear();
     kept::forget();
