@@ -121,12 +121,14 @@ impl crate::simd::LaneTask for StatesTask<'_> {
             for sub in 0..BLOCK / T::LANES {
                 let lane = |l: usize| at(sub * T::LANES + l);
                 let w = T::from_fn(|l| lane(l).map_or(0.0, |v| v.0));
-                let x: [(T, T); SIGNALS] = std::array::from_fn(|j| {
-                    (
+                // a loop, not `array::from_fn` (see `stationary::modal_sum`)
+                let mut x = [(T::splat(0.0), T::splat(0.0)); SIGNALS];
+                for (j, xj) in x.iter_mut().enumerate() {
+                    *xj = (
                         T::from_fn(|l| lane(l).map_or(0.0, |v| v.1[j].re)),
                         T::from_fn(|l| lane(l).map_or(0.0, |v| v.1[j].im)),
-                    )
-                });
+                    );
+                }
                 lanes.add(sub, w, &x);
             }
         }

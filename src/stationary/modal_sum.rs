@@ -105,8 +105,14 @@ impl<I: Iterator<Item = (f64, [C; 4])>> crate::simd::LaneTask for ModalSum<'_, I
             for sub in 0..slots {
                 let at = |l: usize| &block[sub * w_lanes + l];
                 let w = T::from_fn(|l| omega[sub * w_lanes + l]);
-                let hr: [T; 4] = std::array::from_fn(|c| T::from_fn(|l| at(l).1[c].re));
-                let hi: [T; 4] = std::array::from_fn(|c| T::from_fn(|l| at(l).1[c].im));
+                // Loops, not `array::from_fn` / `array::map` with closures: split over codegen
+                // units, those generic helpers were compiled apart from the instruction set's
+                // entry, without its features, so every vector operation in them became a call.
+                let (mut hr, mut hi) = ([zero; 4], [zero; 4]);
+                for c in 0..4 {
+                    hr[c] = T::from_fn(|l| at(l).1[c].re);
+                    hi[c] = T::from_fn(|l| at(l).1[c].im);
+                }
                 let mut rate = [(zero, zero); 3];
                 for (k, md) in modes.iter().enumerate() {
                     let (mut nr, mut ni) = (zero, zero);
@@ -134,7 +140,10 @@ impl<I: Iterator<Item = (f64, [C; 4])>> crate::simd::LaneTask for ModalSum<'_, I
                 }
                 if let Some(f) = filters.as_mut() {
                     // the accelerations: i w times the rates
-                    let accel = rate.map(|(re, im)| (zero - w * im, w * re));
+                    let mut accel = [(zero, zero); 3];
+                    for (a, &(re, im)) in accel.iter_mut().zip(&rate) {
+                        *a = (zero - w * im, w * re);
+                    }
                     f.add(sub, w, &accel);
                 }
             }
