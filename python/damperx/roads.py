@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
@@ -386,17 +386,24 @@ def _warn_offset(left: np.ndarray, right: np.ndarray, stacklevel: int) -> None:
 _COHERENCES = ("isotropic", "independent", "identical")
 
 
-class RoadLines(NamedTuple):
+@dataclass(frozen=True)
+class RoadLines:
     """One random road's comb of spectral lines (:meth:`ISO8608Road.lines`): every line of
-    the comb, zero outside the road's band."""
+    the comb, zero outside the road's band.
 
-    #: Wavenumber of each line, ``(k + offset) / length``, cycle/m.
+    Attributes
+    ----------
+    wavenumber : numpy.ndarray
+        Wavenumber of each line, ``(k + offset) / length``, cycle/m.
+    left, right : numpy.ndarray
+        Complex amplitude of each line on the left and the right track, m.
+    offset : float
+        The road's comb offset, in [-1/2, 1/2) line spacings.
+    """
+
     wavenumber: np.ndarray
-    #: Complex amplitude of each line on the left track, m.
     left: np.ndarray
-    #: Complex amplitude of each line on the right track, m.
     right: np.ndarray
-    #: The road's comb offset, in [-1/2, 1/2) line spacings.
     offset: float
 
 

@@ -119,22 +119,32 @@ impl std::ops::DerefMut for Pooled {
     }
 }
 
-/// The stationary start's [`LineInputs`] of the [`kept`] roads, per (road, wheelbase bits): the next call on the same road and car (an
-/// optimisation loop's next design) pays no per-line sines. At most [`kept::KEEP`] of them
-/// (~200 kB each on the default road).
+/// The stationary start's [`LineInputs`] of the [`kept`] roads, per (road, wheelbase bits):
+/// the next call on the same road and car (an optimisation loop's next design) pays no
+/// per-line sines. At most [`kept::KEEP`] of them (~200 kB each on the default road).
 pub(super) type InputsKey = (kept::RoadKey, u64);
 pub(super) static KEPT_INPUTS: Mutex<Vec<(InputsKey, Arc<LineInputs>)>> = Mutex::new(Vec::new());
 
 pub(super) fn kept_line_inputs(key: InputsKey, f: impl FnOnce() -> LineInputs) -> Arc<LineInputs> {
+    counted_memo(&KEPT_INPUTS, &INPUT_HITS, key, f)
+}
+
+/// [`memo`] of at most [`kept::KEEP`] results, counting in `hits` the calls it served.
+fn counted_memo<K: PartialEq, V>(
+    cache: &Mutex<Vec<(K, Arc<V>)>>,
+    hits: &AtomicU64,
+    key: K,
+    f: impl FnOnce() -> V,
+) -> Arc<V> {
     let mut computed = false;
-    let inputs = memo(&KEPT_INPUTS, kept::KEEP, key, || {
+    let v = memo(cache, kept::KEEP, key, || {
         computed = true;
         Arc::new(f())
     });
     if !computed {
-        INPUT_HITS.fetch_add(1, Ordering::Relaxed);
+        hits.fetch_add(1, Ordering::Relaxed);
     }
-    inputs
+    v
 }
 
 /// A kept road's stationary start for one set-up: the road's [`InputsKey`], the (car,
@@ -153,15 +163,7 @@ static KEPT_STARTS: Mutex<Vec<(StartKey, Arc<KeptStart>)>> = Mutex::new(Vec::new
 /// asked for again) pays no sum over the lines, which is most of a short call's time. The same
 /// values as `f()` gives, so the same bits.
 pub(super) fn kept_start(key: StartKey, f: impl FnOnce() -> KeptStart) -> Arc<KeptStart> {
-    let mut computed = false;
-    let start = memo(&KEPT_STARTS, kept::KEEP, key, || {
-        computed = true;
-        Arc::new(f())
-    });
-    if !computed {
-        START_HITS.fetch_add(1, Ordering::Relaxed);
-    }
-    start
+    counted_memo(&KEPT_STARTS, &START_HITS, key, f)
 }
 
 /// How many (car, controller, actuator[, dt]) set-ups are remembered ([`memo`]): the
