@@ -3,7 +3,7 @@
 //! amplitudes scaled by the road grid's interpolant where the road is evaluated on a grid.
 
 use super::C;
-use crate::road::iso8608::RoadLines;
+use crate::road::iso8608::{exp_i, Phases, RoadLines};
 use crate::road::SineRoad;
 
 /// A sine road as one line: `A sin(theta) = Re(-i A e^{i theta})`, the right track lagging by
@@ -22,51 +22,9 @@ pub(super) fn corners(n: f64, zl: C, zr: C, wheelbase: f64) -> [C; 4] {
     delayed(zl, zr, exp_i(-2.0 * std::f64::consts::PI * n * wheelbase))
 }
 
-/// `exp(i theta)`.
-fn exp_i(theta: f64) -> C {
-    let (s, c) = theta.sin_cos();
-    C::new(c, s)
-}
-
 /// The corners' inputs of a line whose rear delay is `e`.
 fn delayed(zl: C, zr: C, e: C) -> [C; 4] {
     [zl, zr, zl * e, zr * e]
-}
-
-/// Lines between two exact evaluations of [`Phases`].
-const EXACT_EVERY: usize = 64;
-
-/// `exp(i theta_i)` for the lines `i = 0, 1, ...` of a comb, `theta_i = a n_i` with `n_i` the
-/// line's wavenumber: the lines are evenly spaced, so each phase is the last one turned by
-/// `exp(i a dn)`, evaluated exactly every [`EXACT_EVERY`] lines so that the recurrence's
-/// rounding (~1e-16 a turn) never accumulates past ~1e-14. A phase depends only on its line's
-/// index, never on which lines were skipped. Two `sin_cos` a line were most of the cost of a
-/// road's corner inputs.
-struct Phases {
-    a: f64,
-    turn: C,
-    at: C,
-}
-
-impl Phases {
-    fn new(a: f64, spacing: f64) -> Self {
-        Phases {
-            a,
-            turn: exp_i(a * spacing),
-            at: C::new(1.0, 0.0),
-        }
-    }
-
-    /// The phase of line `i` at wavenumber `n`; called for `i = 0, 1, 2, ...` in turn.
-    #[inline]
-    fn next(&mut self, i: usize, n: f64) -> C {
-        self.at = if i.is_multiple_of(EXACT_EVERY) {
-            exp_i(self.a * n)
-        } else {
-            self.at * self.turn
-        };
-        self.at
-    }
 }
 
 /// The nonzero lines of a comb as the stationary start reads them: wavenumber and the
@@ -77,14 +35,16 @@ pub(super) fn line_inputs(
     wheelbase: f64,
 ) -> impl Iterator<Item = (f64, [C; 4])> + '_ {
     let pi = std::f64::consts::PI;
+    // The lines are evenly spaced: each one's rear delay exp(-2 pi i n L) and sin(pi n dx),
+    // the imaginary part of exp(i pi n dx), follow from the last line's (two `sin_cos` a line
+    // were most of the cost of a road's corner inputs).
     let mut delay = Phases::new(-2.0 * pi * wheelbase, lines.spacing);
-    // sin(pi n dx) is the imaginary part of exp(i pi n dx), on the same comb.
     let mut grid = grid_dx.map(|dx| (dx, Phases::new(pi * dx, lines.spacing)));
     (0..lines.left.len()).filter_map(move |i| {
         let n = lines.wavenumber(i);
-        let e = delay.next(i, n);
+        let e = delay.next(i as i64, n);
         let g = grid.as_mut().map_or(1.0, |(dx, sines)| {
-            let (x, sine) = (n * *dx, sines.next(i, n).im);
+            let (x, sine) = (n * *dx, sines.next(i as i64, n).im);
             let s = if x.abs() < 1e-8 { 1.0 } else { sine / (pi * x) };
             s * s
         });

@@ -17,7 +17,7 @@ use super::coherency::Coherence;
 use super::profile::TwoTrackProfile;
 use super::rng::{road_normal, road_rng};
 use super::spec::Iso8608;
-use super::special::sinc;
+use super::special::{sinc, Phases, EXACT_EVERY};
 use crate::error::{Error, Result};
 
 /// Most samples per track that [`Iso8608Generator::generate_into`] accepts.
@@ -423,30 +423,16 @@ impl Iso8608Generator {
         out.dx = dx;
         out.left.clear();
         out.right.clear();
-        // The comb offset is a rotation by 2 pi u j / n per grid point, recomputed exactly every
-        // 64 points so that the recurrence's rounding never accumulates.
-        let step = 2.0 * PI * lines.offset / n as f64;
-        let (s1, c1) = step.sin_cos();
-        let rot = Complex64::new(c1, s1);
-        // Blocks start at multiples of 64 in j, so a grid point's value never depends on
-        // where the stretch asked for begins.
-        let exact = |j: i64| {
-            let (s, c) = (step * j as f64).sin_cos();
-            Complex64::new(c, s)
-        };
-        let mut p = exact(j_lo - j_lo.rem_euclid(64));
-        for _ in 0..j_lo.rem_euclid(64) {
-            p *= rot;
+        // The comb offset is a rotation by 2 pi u j / n per grid point. The walk starts at the
+        // exact point at or before j_lo, so a grid point's value never depends on where the
+        // stretch asked for begins.
+        let mut phases = Phases::new(2.0 * PI * lines.offset / n as f64, 1.0);
+        for j in j_lo - j_lo.rem_euclid(EXACT_EVERY)..j_lo {
+            phases.next(j, j as f64);
         }
         let n_i = n as i64;
         for j in j_lo..=j_hi {
-            if j > j_lo {
-                p = if j.rem_euclid(64) == 0 {
-                    exact(j)
-                } else {
-                    p * rot
-                };
-            }
+            let p = phases.next(j, j as f64);
             let idx = j.rem_euclid(n_i) as usize;
             out.left.push((p * self.left[idx]).re);
             if !identical {

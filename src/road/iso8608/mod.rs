@@ -36,12 +36,12 @@
 //! draw, its low 8 bits the layer and its top 52 the uniform; more outputs only for the few
 //! draws outside a layer's inner box), the real then the imaginary part of each complex
 //! amplitude. For every comb index, in increasing `k`, the left amplitude is drawn first,
-//! then the independent one that the right track mixes in (both are always drawn, whatever the coherence or the band). A road
-//! therefore depends only on `(seed, road_index)` and the [`RandomRoad`], never on which roads
-//! were generated before, on which thread, or on the car that drives it. Results are
-//! bit-identical across calls and threads of one build on one machine (the FFT algorithm
-//! rustfft picks may depend on the CPU's SIMD support, so other machines may differ in the
-//! last bits).
+//! then the independent one that the right track mixes in (both are always drawn, whatever
+//! the coherence or the band). A road therefore depends only on `(seed, road_index)` and the
+//! [`RandomRoad`], never on which roads were generated before, on which thread, or on the car
+//! that drives it. Results are bit-identical across calls and threads of one build on one
+//! machine (the FFT algorithm rustfft picks may depend on the CPU's SIMD support, so other
+//! machines may differ in the last bits).
 //!
 //! # Files
 //!
@@ -69,3 +69,4 @@ pub use profile::TwoTrackProfile;
 pub(crate) use rng::{chacha_for, normal_pair};
 pub use spec::{Iso8608, RoadClass, DEFAULT_N_MAX, DEFAULT_N_MIN, DEFAULT_WAVINESS, N0};
 pub use special::sinc;
+pub(crate) use special::{exp_i, Phases};

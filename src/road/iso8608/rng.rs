@@ -146,7 +146,8 @@ mod tests {
         // 400,000 draws, mean (SE 0.0016), variance (SE 0.0022), kurtosis 3 (SE 0.016), lag-1
         // correlation 0 (SE 0.0016), P(|x| > 3) = 0.0027 (SE 8.2e-5) and P(|x| > R) = 2.580e-4
         // (SE 2.54e-5), R = 3.6542 the ziggurat's base layer, beyond which it draws the tail
-        // apart; 5 standard errors. The distribution itself against scipy: tests/python/test_road_lines.py.
+        // apart; 5 standard errors. The distribution itself against scipy:
+        // tests/python/test_road_lines.py.
         let mut rng = road_rng(2025, 8);
         let m = 400_000;
         let (mut s1, mut s2, mut s4, mut lag, mut tail, mut base) = (0.0, 0.0, 0.0, 0.0, 0, 0);

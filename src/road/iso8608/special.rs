@@ -1,9 +1,55 @@
 //! Special functions the road model needs: `ln Gamma`, the exponentially scaled modified Bessel
-//! function `exp(z) K_nu(z)` (for the isotropic coherency) and `sinc` (for the grid's
-//! interpolation gain). Written here because each is a few lines and the crate has no
+//! function `exp(z) K_nu(z)` (for the isotropic coherency), `sinc` (for the grid's
+//! interpolation gain) and [`Phases`], `exp(i a x)` along evenly spaced `x` (a comb's lines, a
+//! grid's points). Written here because each is a few lines and the crate has no
 //! special-function dependency; accuracy is stated per function and tested.
 
 use std::f64::consts::PI;
+
+use num_complex::Complex64;
+
+/// `exp(i theta)`, from one `sin_cos`.
+#[inline]
+pub(crate) fn exp_i(theta: f64) -> Complex64 {
+    let (s, c) = theta.sin_cos();
+    Complex64::new(c, s)
+}
+
+/// Points between two exact evaluations of [`Phases`].
+pub(crate) const EXACT_EVERY: i64 = 64;
+
+/// `exp(i a x_j)` for evenly spaced `x_j` (`x_{j+1} - x_j` the spacing), `j` taken in turn:
+/// each phase is the last one turned by `exp(i a spacing)`, and evaluated exactly wherever
+/// `j` is a multiple of [`EXACT_EVERY`], so the recurrence's rounding (~1e-16 a turn) never
+/// accumulates past ~1e-14, and a phase depends only on its `j`, never on where the walk
+/// began (it must begin at such a multiple). One complex product instead of a `sin_cos` per
+/// point.
+pub(crate) struct Phases {
+    a: f64,
+    turn: Complex64,
+    at: Complex64,
+}
+
+impl Phases {
+    pub(crate) fn new(a: f64, spacing: f64) -> Self {
+        Phases {
+            a,
+            turn: exp_i(a * spacing),
+            at: Complex64::new(1.0, 0.0),
+        }
+    }
+
+    /// The phase at point `j`, abscissa `x`; called for successive `j`.
+    #[inline]
+    pub(crate) fn next(&mut self, j: i64, x: f64) -> Complex64 {
+        self.at = if j.rem_euclid(EXACT_EVERY) == 0 {
+            exp_i(self.a * x)
+        } else {
+            self.at * self.turn
+        };
+        self.at
+    }
+}
 
 /// `exp(z) K_nu(z)` for z > 0 from `K_nu(z) = integral_0^inf exp(-z cosh t) cosh(nu t) dt`,
 /// by the trapezoidal rule (step 0.05), which converges geometrically fast for this smooth,
