@@ -12,13 +12,13 @@ import numpy as np
 
 from . import _native
 from .actuator import Actuator, SemiActiveDamper, SensorNoise
-from .errors import param_error
+from .errors import check_int, param_error
 from .facts import METRIC_NAMES
 from .labelled import Traces, batch_dataset
 from .run import CORNERS, Run, _warn_liftoff
 from .seeding import SeedLike
 from .spec import (
-    DEFAULT_SEAT, FRAME_COLUMNS, RECORDABLE, _int, batch_spec, divergence_text, naming_dt,
+    DEFAULT_SEAT, FRAME_COLUMNS, RECORDABLE, batch_spec, divergence_text, naming_dt,
 )
 from .summary import summary_table
 from .units import Units, units_of
@@ -168,7 +168,7 @@ class Batch:
         diverged replays up to the divergence; ``run.diverged`` then says where.
         """
         first = int(self._spec["first_road"])
-        road = _int("road", road, 0)
+        road = check_int("road", road, 0)
         if not first <= road < first + self.n_roads:
             raise param_error(
                 "road",
@@ -420,7 +420,7 @@ def _run_batch(
     check, not a result (a sweep's up-front probes); ``warn=False`` also silences the notes
     given before the run (stationarity, road extent), which a sweep gives once itself."""
     if threads is not None:
-        threads = _int("threads", threads, 1)
+        threads = check_int("threads", threads, 1)
     spec, cars, ctrls, speeds, warmup = batch_spec(
         car, controller, road, n_roads, seed, speed, duration, dt, record, decimate, warmup,
         seat, lanes, first_road, actuator, sensor_noise, None, start, stacklevel, warn,

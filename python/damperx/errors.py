@@ -117,6 +117,16 @@ def param_error(
     return err
 
 
+def check_int(name: str, value: Any, lo: int, hi: int | None = None) -> int:
+    """``value`` as an int, at least ``lo`` (and below ``hi`` when given), refusing bools,
+    floats and other non-integers by name."""
+    if (isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < lo
+            or (hi is not None and value >= hi)):  # fmt: skip
+        want = f">= {lo}" if hi is None else f"in [{lo}, {hi})"
+        raise param_error(name, f"{name} = {value!r} is invalid: expected an integer {want}")
+    return int(value)
+
+
 def check_real(name: str, value: object) -> float:
     """``value`` as a float, refusing bools, strings and other non-numbers by name."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):

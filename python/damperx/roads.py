@@ -11,7 +11,7 @@ import numpy as np
 from . import _native
 from .checks import NativeHandle
 from .crg import read_crg
-from .errors import DatumWarning, check_real, param_error
+from .errors import DatumWarning, check_int, check_real, param_error
 from .facts import ISO8608_DEFAULT_N_MAX, ISO8608_DEFAULT_N_MIN, ISO8608_DEFAULT_WAVINESS
 # Roughness of measured profiles (numpy/scipy statistics, in their own module), shown here.
 from .roughness import ISO8608Fit, fit_iso8608, iri
@@ -496,10 +496,7 @@ class ISO8608Road:
         (real and imaginary parts independent standard normals), the right track's mixed
         with an independent one by the coherence.
         """
-        if isinstance(road, bool) or not isinstance(road, (int, np.integer)) or not (
-            0 <= road < 2**64
-        ):
-            raise param_error("road", f"road = {road!r} is invalid: expected an int in [0, 2^64)")
+        road = check_int("road", road, 0, 2**64)
         if self.coherence == "isotropic" and self.track_width is None and track is None:
             raise param_error(
                 "track",
@@ -507,7 +504,7 @@ class ISO8608Road:
                 "between the wheel tracks, m (the car's track)",
             )
         width = None if track is None else check_real("track", track)
-        offset, n, left, right = _native.road_lines(self._spec(width), master_seed(seed), int(road))
+        offset, n, left, right = _native.road_lines(self._spec(width), master_seed(seed), road)
         return RoadLines(n, left, right, offset)
 
     def _spec(self, track: float | None = None) -> dict[str, Any]:

@@ -11,12 +11,12 @@ import numpy as np
 from . import _native
 from .controllers import CONTROL_LAWS, Controller, Reference
 from .actuator import ACTUATORS, Actuator, SemiActiveDamper, SensorNoise
-from .errors import DivergenceError, ModelValidityWarning, check_real, param_error
+from .errors import DivergenceError, ModelValidityWarning, check_int, check_real, param_error
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, SineRoad
 from .facts import CORNERS, DEFAULT_SEAT, STATE_NAMES
 from .labelled import attrs_of, dataset, state_units
 from .seeding import SeedLike
-from .spec import _expect, _int, batch_spec, divergence_text, hardware_spec, naming_dt
+from .spec import _expect, batch_spec, divergence_text, hardware_spec, naming_dt
 from .vehicle import Vehicle
 
 __all__ = ["simulate", "Run", "STATE_NAMES", "CORNERS"]
@@ -424,7 +424,7 @@ def _random_road_run(
 ) -> Run:
     """One generated road, run through the batch engine's replay (the road generator lives
     there), so it is bit-identical to that road's row of a batch."""
-    road_index = _int("road_index", road_index, 0)
+    road_index = check_int("road_index", road_index, 0)
 
     for name, value in (("reference", reference), ("initial_state", initial_state)):
         if value is not None:

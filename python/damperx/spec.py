@@ -12,11 +12,9 @@ import warnings
 from collections.abc import Iterator, Sequence
 from typing import Any
 
-import numpy as np
-
 from . import _native
 from .controllers import CONTROL_LAWS
-from .errors import NonStationaryWarning, ParameterError, check_real, param_error
+from .errors import NonStationaryWarning, ParameterError, check_int, check_real, param_error
 from .facts import CORNERS, DEFAULT_SEAT, METRIC_GROUPS, RECORDABLE
 from .actuator import ACTUATORS, SensorNoise
 from .roads import BumpRoad, FlatRoad, ISO8608Road, ProfileRoad, RoadExtentWarning, SineRoad
@@ -93,12 +91,6 @@ def _per_road(name: str, value: Any, kinds: tuple[type, ...], n_roads: int) -> l
     return items
 
 
-def _int(name: str, value: Any, lo: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < lo:
-        raise param_error(name, f"{name} = {value!r} is invalid: expected an integer >= {lo}")
-    return int(value)
-
-
 def hardware_spec(
     actuator: Actuator | SemiActiveDamper | None, noise: SensorNoise | None, noise_seed: int = 0
 ) -> dict[str, Any] | None:
@@ -150,12 +142,12 @@ def batch_spec(
     or a run drives past its road's length, unless ``warn`` is False (a sweep's workers: the
     sweep warns once for all, naming the point). ``metrics``: see :func:`metric_columns`;
     ``spec["shown"]`` holds the frame's columns (None: every column)."""
-    n_roads = _int("n_roads", n_roads, 1)
+    n_roads = check_int("n_roads", n_roads, 1)
     shown, streamed = metric_columns(metrics, stacklevel + 1)
     seed = master_seed(seed)
-    first_road = _int("first_road", first_road, 0)
-    decimate = _int("decimate", decimate, 1)
-    lanes = _int("lanes", lanes, 1)
+    first_road = check_int("first_road", first_road, 0)
+    decimate = check_int("decimate", decimate, 1)
+    lanes = check_int("lanes", lanes, 1)
     cars = _per_road("car", car, (Vehicle,), n_roads)
     ctrls = _per_road("controller", controller, _CONTROLLERS, n_roads)
     _expect("road", road, _ROADS)
